@@ -1,0 +1,460 @@
+"""The DEM engine: rigid bodies (disks or clumps of member disks) in a box of four walls.
+
+Time integration is the central-difference (leapfrog) scheme of PFC: velocities live at
+half steps, `v += dt * (F + F_damp) / m; x += dt * v`, then contact forces at the new
+positions. Local non-viscous damping `F_damp = -alpha |F| sign(v)` acts per degree of
+freedom. A scene of disks compiles no clump code and allocates no clump fields
+(`ti.static` branches on `clumped`); a frictionless phase compiles no shear history
+update (`friction` template argument).
+"""
+import math
+import numpy as np
+import taichi as ti
+
+from . import runtime
+from .contact_law import tangent, cross2, normal_force, tangential_force
+from .neighbors import PairList
+from .scene import Material, Numerics, SceneError
+
+LEFT, RIGHT, BOTTOM, TOP = range(4)
+WALL_NAMES = ("left", "right", "bottom", "top")
+_INWARD = ((1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0))  # wall normal into the box
+
+
+class InstabilityError(RuntimeError):
+    """The run blew up (non-finite state, excessive overlap); the message names the cause."""
+
+
+def critical_time_step(assembly, material):
+    """sqrt(m / k) for the lightest body and the stiffest contact (translation and rotation), s."""
+    k = max(material.kn, material.wall_kn)
+    dt = math.sqrt(assembly.mass.min() / k)
+    if assembly.clumped:
+        b = assembly.disk_body
+        arm = np.hypot(*assembly.disk_offset.T) + assembly.disk_radius
+        reach = np.zeros(assembly.n_bodies)
+        np.maximum.at(reach, b, arm)
+        dt = min(dt, float(np.sqrt(assembly.inertia / (k * reach**2)).min()))
+    return dt
+
+
+@ti.data_oriented
+class Engine:
+    """Bodies, member disks, walls and their contacts, advanced by `step`.
+
+    box: (xmin, xmax, ymin, ymax) wall positions, m. Walls start fixed.
+    pair_capacity: initial partners per disk in the pair list (grown on overflow).
+    """
+
+    def __init__(self, assembly, box, material=Material(), numerics=Numerics(),
+                 pair_capacity=12, allow_unstable_dt=False):
+        runtime.init(numerics.arch, numerics.precision, numerics.threads)
+        self.real = real = runtime.real_type(numerics.precision)
+        self.np_real = np.float64 if numerics.precision == "float64" else np.float32
+        self.material, self.numerics = material, numerics
+        self.assembly = assembly
+        self.clumped = assembly.clumped
+        self.with_scale = self.clumped and numerics.update_every > 0
+        self.damped = numerics.damping > 0
+        nb, nd = assembly.n_bodies, assembly.n_disks
+        self.nb, self.nd = nb, nd
+        box = tuple(float(b) for b in box)
+        if not (box[1] > box[0] and box[3] > box[2]):
+            raise SceneError(f"box={box} must have xmax > xmin and ymax > ymin")
+
+        self.dt_critical = critical_time_step(assembly, material)
+        dt = numerics.dt if numerics.dt is not None else numerics.safety * self.dt_critical
+        if dt > self.dt_critical and not allow_unstable_dt:
+            raise SceneError(f"numerics.dt={dt:.3e} s exceeds the critical time step "
+                             f"sqrt(m_min/k_max)={self.dt_critical:.3e} s; lower it or use safety <= 1")
+        self.dt_value = dt
+
+        # bodies
+        self.x = ti.Vector.field(2, real, nb)
+        self.v = ti.Vector.field(2, real, nb)
+        self.f = ti.Vector.field(2, real, nb)
+        self.angle = ti.field(real, nb)
+        self.w = ti.field(real, nb)
+        self.torque = ti.field(real, nb)
+        self.mass = ti.field(real, nb)
+        self.inertia = ti.field(real, nb)
+        # member disks
+        self.radius = ti.field(real, nd)
+        if self.clumped:
+            self.body = ti.field(ti.i32, nd)
+            self.offset = ti.Vector.field(2, real, nd)
+            self.p = ti.Vector.field(2, real, nd)
+            self.body_start = ti.field(ti.i32, nb)
+            self.body_count = ti.field(ti.i32, nb)
+        # walls
+        self.wall_pos = ti.field(real, 4)
+        self.wall_vel = ti.field(real, 4)
+        self.wall_servo = ti.field(ti.i32, 4)
+        self.wall_target = ti.field(real, 4)
+        self.wall_force = ti.field(real, 4)     # normal force of the grains on the wall, N
+        self.wall_stiffness = ti.field(real, 4)  # sum of normal stiffness of its contacts, N/m
+        self.wall_shear = ti.field(real, (nd, 4))
+        if self.with_scale:
+            self.wall_scale = ti.field(real, (nd, 4))
+        # parameters read by kernels (0-D fields, so changing them compiles nothing)
+        self.params = ti.field(real, 12)
+        self.moved = ti.field(ti.i32, ())
+        self.health = ti.field(real, 3)
+
+        self._load_assembly(assembly)
+        self.wall_pos.from_numpy(np.array(box, self.np_real))
+        self.servo_alpha, self.max_wall_speed = 0.5, 0.05
+        self._write_params()
+        self.cycle = 0
+        self.time = 0.0
+        self.rebuilds = 0
+
+        rmax = float(assembly.disk_radius.max())
+        self.skin = numerics.skin * float(assembly.disk_radius.min())
+        cell = 2 * rmax + self.skin
+        self._grid_cells = (int(1.25 * (box[1] - box[0]) / cell) + 4,
+                            int(1.25 * (box[3] - box[2]) / cell) + 4)
+        self._cell_size = cell
+        self.pairs = self._new_pairs(pair_capacity)
+        self.rebuild()
+        self._forces(self.pairs, self.frictional)
+
+    # ------------------------------------------------------------------ set-up
+    def _load_assembly(self, a):
+        r = self.np_real
+        self.x.from_numpy(a.x.astype(r))
+        self.v.from_numpy(a.v.astype(r))
+        self.angle.from_numpy(a.angle.astype(r))
+        self.w.from_numpy(a.w.astype(r))
+        self.mass.from_numpy(a.mass.astype(r))
+        self.inertia.from_numpy(a.inertia.astype(r))
+        self.radius.from_numpy(a.disk_radius.astype(r))
+        if self.clumped:
+            self.body.from_numpy(a.disk_body.astype(np.int32))
+            self.offset.from_numpy(a.disk_offset.astype(r))
+            counts = np.bincount(a.disk_body, minlength=a.n_bodies)
+            self.body_count.from_numpy(counts.astype(np.int32))
+            self.body_start.from_numpy((np.cumsum(counts) - counts).astype(np.int32))
+            self._place_disks()
+
+    def _write_params(self):
+        m, n = self.material, self.numerics
+        values = [m.kn, m.kt, m.mu, m.wall_kn, m.wall_kt, m.wall_mu, n.damping, self.dt_value,
+                  m.thickness, self.servo_alpha, self.max_wall_speed, 0.0]
+        self.params.from_numpy(np.array(values, self.np_real))
+
+    @property
+    def frictional(self):
+        return self.material.mu > 0 or self.material.wall_mu > 0
+
+    @property
+    def dt(self):
+        return self.dt_value
+
+    def set_friction(self, mu=None, wall_mu=None):
+        """Change grain-grain and/or wall friction coefficients (e.g. after compaction)."""
+        from dataclasses import replace
+        changes = {k: v for k, v in (("mu", mu), ("wall_mu", wall_mu)) if v is not None}
+        self.material = replace(self.material, **changes)
+        self._write_params()
+
+    def set_wall_velocity(self, wall, velocity):
+        """Move `wall` (LEFT, RIGHT, BOTTOM, TOP) at `velocity` m/s along +x or +y."""
+        self.wall_servo[wall] = 0
+        self.wall_vel[wall] = velocity
+
+    def set_wall_servo(self, wall, stress, alpha=None, max_speed=None):
+        """Servo `wall` to a compressive `stress` (Pa): PFC gain G = alpha L t / (sum k dt)."""
+        if alpha is not None:
+            self.servo_alpha = alpha
+        if max_speed is not None:
+            self.max_wall_speed = max_speed
+        self._write_params()
+        self.wall_servo[wall] = 1
+        self.wall_target[wall] = stress
+
+    def _new_pairs(self, capacity):
+        return PairList(self.nd, capacity, self.real, self._cell_size, self._grid_cells,
+                        self.with_scale, self.clumped)
+
+    # ------------------------------------------------------------- neighbours
+    @ti.func
+    def _pos(self, i):
+        """World position of member disk i."""
+        p = ti.Vector([0.0, 0.0])
+        if ti.static(self.clumped):
+            p = self.p[i]
+        else:
+            p = self.x[i]
+        return p
+
+    @ti.func
+    def _body_of(self, i):
+        b = i
+        if ti.static(self.clumped):
+            b = self.body[i]
+        return b
+
+    def _disk_pos_field(self):
+        return self.p if self.clumped else self.x
+
+    def _body_field(self):
+        return self.body if self.clumped else self.radius  # unused when not clumped
+
+    def rebuild(self):
+        """Rebuild the grid and pair list, growing the capacity on overflow."""
+        origin = ti.Vector([self.wall_pos[LEFT] - self._cell_size,
+                            self.wall_pos[BOTTOM] - self._cell_size])
+        pos, body = self._disk_pos_field(), self._body_field()
+        while True:
+            self.pairs.build(pos, self.radius, body, origin, self.skin)
+            if not self.pairs.overflow[None]:
+                break
+            needed = self.pairs.most[None]
+            old = self.pairs.state()
+            self.pairs = self._new_pairs(max(needed + 4, 2 * self.pairs.capacity))
+            self.pairs.load(*old)
+        self.pairs.commit(pos)
+        self.rebuilds += 1
+
+    # ------------------------------------------------------------------ steps
+    def step(self, n=1):
+        """Advance `n` cycles."""
+        every = self.numerics.update_every
+        for _ in range(n):
+            if self._kick_drift(self.pairs):
+                self.rebuild()
+            self._forces(self.pairs, self.frictional)
+            self.cycle += 1
+            self.time += self.dt_value
+            if self.with_scale and self.cycle % every == 0:
+                self._update_stiffness(self.pairs)
+            if self.cycle % 256 == 0:
+                self.check_health()
+
+    def update_stiffness(self):
+        """Apply the grain-level stiffness rule (paper Eq. 1) now."""
+        if self.with_scale:
+            self._update_stiffness(self.pairs)
+
+    @ti.func
+    def _sign(self, a):
+        return ti.cast(a > 0, self.real) - ti.cast(a < 0, self.real)
+
+    @ti.kernel
+    def _kick_drift(self, pl: ti.template()) -> ti.i32:
+        dt = self.params[7]
+        alpha = self.params[6]
+        for b in self.x:
+            force = self.f[b]
+            torque = self.torque[b]
+            if ti.static(self.damped):
+                for d in ti.static(range(2)):
+                    force[d] -= alpha * ti.abs(force[d]) * self._sign(self.v[b][d])
+                torque -= alpha * ti.abs(torque) * self._sign(self.w[b])
+            self.v[b] += dt * force / self.mass[b]
+            self.x[b] += dt * self.v[b]
+            self.w[b] += dt * torque / self.inertia[b]
+            self.angle[b] += dt * self.w[b]
+        ti.loop_config(serialize=True)
+        for wall in range(4):
+            if self.wall_servo[wall] == 1:
+                self.wall_vel[wall] = self._servo_velocity(wall, dt)
+            self.wall_pos[wall] += dt * self.wall_vel[wall]
+        if ti.static(self.clumped):
+            self._place_disks_func()
+        self.moved[None] = 0
+        half = 0.5 * self.skin
+        for i in range(self.nd):
+            if (self._pos(i) - pl.reference[i]).norm_sqr() > half * half:
+                self.moved[None] = 1
+        return self.moved[None]
+
+    @ti.func
+    def _wall_length(self, wall):
+        length = self.wall_pos[TOP] - self.wall_pos[BOTTOM]
+        if wall >= BOTTOM:
+            length = self.wall_pos[RIGHT] - self.wall_pos[LEFT]
+        return length
+
+    @ti.func
+    def _servo_velocity(self, wall, dt):
+        """PFC servo: inward speed G (target - stress), G = alpha L t / (sum k dt), capped."""
+        area = self._wall_length(wall) * self.params[8]
+        error = self.wall_target[wall] - self.wall_force[wall] / area
+        vmax = self.params[10]
+        speed = vmax * self._sign(error)
+        if self.wall_stiffness[wall] > 0:
+            speed = self.params[9] * area * error / (self.wall_stiffness[wall] * dt)
+        speed = ti.min(ti.max(speed, -vmax), vmax)
+        inward = 1.0
+        if wall == RIGHT or wall == TOP:
+            inward = -1.0
+        return inward * speed
+
+    @ti.func
+    def _place_disks_func(self):
+        for i in range(self.nd):
+            b = self.body[i]
+            c, s = ti.cos(self.angle[b]), ti.sin(self.angle[b])
+            o = self.offset[i]
+            self.p[i] = self.x[b] + ti.Vector([c * o[0] - s * o[1], s * o[0] + c * o[1]])
+
+    @ti.kernel
+    def _place_disks(self):
+        self._place_disks_func()
+
+    @ti.func
+    def _surface_velocity(self, b, c):
+        """Velocity (m/s) of body b's material point at c."""
+        r = c - self.x[b]
+        return self.v[b] + self.w[b] * ti.Vector([-r[1], r[0]])
+
+    @ti.func
+    def _wall_gap(self, p, wall):
+        """Signed distance (m) from the wall to point p, positive inside the box."""
+        gap = 0.0
+        if wall == LEFT:
+            gap = p[0] - self.wall_pos[LEFT]
+        elif wall == RIGHT:
+            gap = self.wall_pos[RIGHT] - p[0]
+        elif wall == BOTTOM:
+            gap = p[1] - self.wall_pos[BOTTOM]
+        else:
+            gap = self.wall_pos[TOP] - p[1]
+        return gap
+
+    @ti.kernel
+    def _forces(self, pl: ti.template(), friction: ti.template()):
+        kn, kt, mu = self.params[0], self.params[1], self.params[2]
+        wkn, wkt, wmu = self.params[3], self.params[4], self.params[5]
+        dt = self.params[7]
+        for b in self.f:
+            self.f[b] = ti.Vector([0.0, 0.0])
+            self.torque[b] = 0.0
+        for wall in range(4):
+            self.wall_force[wall] = 0.0
+            self.wall_stiffness[wall] = 0.0
+        for i in range(self.nd):
+            pi = self._pos(i)
+            ri = self.radius[i]
+            bi = self._body_of(i)
+            xi = self.x[bi]
+            fi = ti.Vector([0.0, 0.0])
+            ti_ = 0.0
+            for k in range(pl.count[i]):
+                j = pl.partner[i, k]
+                d = self._pos(j) - pi
+                reach = ri + self.radius[j]
+                dist2 = d.norm_sqr()
+                if dist2 < reach * reach:
+                    dist = ti.sqrt(dist2)
+                    n = d / dist
+                    overlap = reach - dist
+                    scale = 1.0
+                    if ti.static(self.with_scale):
+                        scale = pl.scale[i, k]
+                    fn = normal_force(kn * scale, overlap)
+                    c = pi + (ri - 0.5 * overlap) * n
+                    bj = self._body_of(j)
+                    force = fn * n
+                    if ti.static(friction):
+                        t = tangent(n)
+                        slip = (self._surface_velocity(bj, c) - self._surface_velocity(bi, c)).dot(t)
+                        ft = tangential_force(pl.shear[i, k], kt * scale, slip, dt, fn, mu)
+                        pl.shear[i, k] = ft
+                        force += ft * t
+                    fi -= force
+                    ti_ -= cross2(c - xi, force)
+                    ti.atomic_add(self.f[bj], force)
+                    ti.atomic_add(self.torque[bj], cross2(c - self.x[bj], force))
+                elif ti.static(friction):
+                    pl.shear[i, k] = 0.0
+            for wall in ti.static(range(4)):
+                overlap = ri - self._wall_gap(pi, wall)
+                if overlap > 0:
+                    n = ti.Vector(_INWARD[wall])
+                    scale = 1.0
+                    if ti.static(self.with_scale):
+                        scale = self.wall_scale[i, wall]
+                    fn = normal_force(wkn * scale, overlap)
+                    force = fn * n
+                    c = pi - (ri - 0.5 * overlap) * n
+                    if ti.static(friction):
+                        t = tangent(n)
+                        slip = self._surface_velocity(bi, c).dot(t)
+                        ft = tangential_force(self.wall_shear[i, wall], wkt * scale, slip, dt, fn, wmu)
+                        self.wall_shear[i, wall] = ft
+                        force += ft * t
+                    fi += force
+                    ti_ += cross2(c - xi, force)
+                    ti.atomic_add(self.wall_force[wall], fn)
+                    ti.atomic_add(self.wall_stiffness[wall], wkn * scale)
+                elif ti.static(friction):
+                    self.wall_shear[i, wall] = 0.0
+            ti.atomic_add(self.f[bi], fi)
+            ti.atomic_add(self.torque[bi], ti_)
+
+    @ti.func
+    def _pair_overlap(self, i, j):
+        return self.radius[i] + self.radius[j] - (self._pos(j) - self._pos(i)).norm()
+
+    @ti.kernel
+    def _update_stiffness(self, pl: ti.template()):
+        """Paper Eq. 1: member stiffness scale u_max / sum(u) over the grain contact."""
+        for i in range(self.nd):
+            bi = self.body[i]
+            first, last = self.body_start[bi], self.body_start[bi] + self.body_count[bi]
+            for k in range(pl.count[i]):
+                j = pl.partner[i, k]
+                if self._pair_overlap(i, j) > 0:
+                    bj = self.body[j]
+                    total, most = 0.0, 0.0
+                    for i2 in range(first, last):
+                        for k2 in range(pl.count[i2]):
+                            j2 = pl.partner[i2, k2]
+                            if self.body[j2] == bj:
+                                u = self._pair_overlap(i2, j2)
+                                if u > 0:
+                                    total += u
+                                    most = ti.max(most, u)
+                    pl.scale[i, k] = most / total
+            for wall in ti.static(range(4)):
+                if self.radius[i] > self._wall_gap(self.p[i], wall):
+                    total, most = 0.0, 0.0
+                    for i2 in range(first, last):
+                        u = self.radius[i2] - self._wall_gap(self.p[i2], wall)
+                        if u > 0:
+                            total += u
+                            most = ti.max(most, u)
+                    self.wall_scale[i, wall] = most / total
+
+    # ---------------------------------------------------------------- health
+    @ti.kernel
+    def _health(self, pl: ti.template()):
+        """health[0]: 1 if any state is non-finite; health[1]: largest overlap / radius."""
+        self.health[0] = 0.0
+        self.health[1] = 0.0
+        for b in self.x:
+            s = self.x[b].sum() + self.v[b].sum() + self.w[b] + self.angle[b]
+            if s != s or ti.abs(s) > 1e30:
+                self.health[0] = 1.0
+        for i in range(self.nd):
+            for k in range(pl.count[i]):
+                j = pl.partner[i, k]
+                u = self._pair_overlap(i, j)
+                ti.atomic_max(self.health[1], u / ti.min(self.radius[i], self.radius[j]))
+
+    def check_health(self, max_overlap=0.5):
+        """Raise InstabilityError if the state is non-finite or an overlap exceeds
+        `max_overlap` of the smaller radius."""
+        self._health(self.pairs)
+        bad, worst = self.health[0], self.health[1]
+        if bad or not math.isfinite(worst) or worst > max_overlap:
+            why = "non-finite positions or velocities" if bad else \
+                f"an overlap of {worst:.2f} of a disk radius"
+            raise InstabilityError(
+                f"unstable run at cycle {self.cycle}: {why}. Likely causes: the time step "
+                f"dt={self.dt_value:.3e} s is too large for the stiffest contact or lightest "
+                f"body (critical {self.dt_critical:.3e} s), or the servo gain / wall speed "
+                f"is too high. Lower numerics.safety or numerics.dt.")

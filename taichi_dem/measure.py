@@ -1,0 +1,199 @@
+"""Measurements of an engine's state; none of them changes the state they measure.
+
+Stress is compression positive: sigma_ij = (1/V) sum f_i l_j over contacts, f the force
+on body b from body a and l the branch vector from a's centre to b's (REFERENCE
+section 5); wall contacts enter with the branch from the contact point to the body's
+centre, so that the full sum equals the boundary stress at equilibrium.
+"""
+import numpy as np
+import taichi as ti
+
+from .engine import LEFT, RIGHT, BOTTOM, TOP
+
+
+@ti.kernel
+def _gather_pairs(e: ti.template(), pl: ti.template(), overlap: ti.types.ndarray(),
+                  fn: ti.types.ndarray(), ft: ti.types.ndarray(), point: ti.types.ndarray(),
+                  normal: ti.types.ndarray(), scale: ti.types.ndarray()):
+    kn = e.params[0]
+    for i in range(e.nd):
+        pi = e._pos(i)
+        for k in range(pl.count[i]):
+            j = pl.partner[i, k]
+            d = e._pos(j) - pi
+            dist = d.norm()
+            u = e.radius[i] + e.radius[j] - dist
+            overlap[i, k] = u
+            if u > 0:
+                n = d / dist
+                s = 1.0
+                if ti.static(e.with_scale):
+                    s = pl.scale[i, k]
+                scale[i, k] = s
+                fn[i, k] = kn * s * u
+                ft[i, k] = pl.shear[i, k]
+                c = pi + (e.radius[i] - 0.5 * u) * n
+                for a in ti.static(range(2)):
+                    point[i, k, a] = c[a]
+                    normal[i, k, a] = n[a]
+
+
+@ti.kernel
+def _gather_walls(e: ti.template(), overlap: ti.types.ndarray(), scale: ti.types.ndarray()):
+    for i in range(e.nd):
+        for wall in ti.static(range(4)):
+            overlap[i, wall] = e.radius[i] - e._wall_gap(e._pos(i), wall)
+            s = 1.0
+            if ti.static(e.with_scale):
+                s = e.wall_scale[i, wall]
+            scale[i, wall] = s
+
+
+def disk_positions(e):
+    """World positions (nd, 2) of member disks, m."""
+    return (e.p if e.clumped else e.x).to_numpy().astype(float)
+
+
+def disk_bodies(e):
+    return e.body.to_numpy().astype(np.int64) if e.clumped else np.arange(e.nd)
+
+
+def pair_contacts(e):
+    """Member disk-disk contacts with overlap > 0, as a dict of arrays (SI units).
+
+    Keys: i, j (disks, i < j), a, b (their bodies), c (contact points), n (unit normals
+    from i to j), fn, ft (force on j: fn n + ft t), overlap, scale (stiffness factor).
+    """
+    pl = e.pairs
+    shape = (e.nd, pl.capacity)
+    overlap = np.full(shape, -1.0)
+    fn, ft, scale = np.zeros(shape), np.zeros(shape), np.ones(shape)
+    point, normal = np.zeros(shape + (2,)), np.zeros(shape + (2,))
+    _gather_pairs(e, pl, overlap, fn, ft, point, normal, scale)
+    count = pl.count.to_numpy()
+    partner = pl.partner.to_numpy()
+    valid = (np.arange(pl.capacity)[None, :] < count[:, None]) & (overlap > 0)
+    i, k = np.nonzero(valid)
+    j = partner[i, k].astype(np.int64)
+    body = disk_bodies(e)
+    return dict(i=i, j=j, a=body[i], b=body[j], c=point[i, k], n=normal[i, k], fn=fn[i, k],
+                ft=ft[i, k], overlap=overlap[i, k], scale=scale[i, k])
+
+
+_WALL_NORMAL = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+
+
+def wall_contacts(e):
+    """Member disk-wall contacts: i, wall, b, c, n (into the box), fn, ft, overlap, scale."""
+    overlap, scale = np.zeros((e.nd, 4)), np.ones((e.nd, 4))
+    _gather_walls(e, overlap, scale)
+    i, wall = np.nonzero(overlap > 0)
+    n = _WALL_NORMAL[wall]
+    r = e.radius.to_numpy().astype(float)[i]
+    u = overlap[i, wall]
+    c = disk_positions(e)[i] - (r - 0.5 * u)[:, None] * n
+    fn = e.material.wall_kn * scale[i, wall] * u
+    ft = e.wall_shear.to_numpy().astype(float)[i, wall]
+    return dict(i=i, wall=wall, b=disk_bodies(e)[i], c=c, n=n, fn=fn, ft=ft, overlap=u,
+                scale=scale[i, wall])
+
+
+def contact_force_vectors(contacts):
+    """Force vectors fn n + ft t (N) of a contact dict."""
+    n = contacts["n"]
+    t = np.stack([-n[:, 1], n[:, 0]], axis=1)
+    return contacts["fn"][:, None] * n + contacts["ft"][:, None] * t
+
+
+def box(e):
+    """(xmin, xmax, ymin, ymax) of the walls, m."""
+    return tuple(float(v) for v in e.wall_pos.to_numpy())
+
+
+def volume(e):
+    """Box area times thickness, m^3."""
+    x0, x1, y0, y1 = box(e)
+    return (x1 - x0) * (y1 - y0) * e.material.thickness
+
+
+def wall_stress(e):
+    """Compressive normal stress on each wall (Pa): {'left', 'right', 'bottom', 'top'}."""
+    x0, x1, y0, y1 = box(e)
+    force = e.wall_force.to_numpy().astype(float)
+    t = e.material.thickness
+    length = np.array([y1 - y0, y1 - y0, x1 - x0, x1 - x0])
+    s = force / (length * t)
+    return dict(left=s[LEFT], right=s[RIGHT], bottom=s[BOTTOM], top=s[TOP],
+                xx=0.5 * (s[LEFT] + s[RIGHT]), yy=0.5 * (s[BOTTOM] + s[TOP]))
+
+
+def contact_stress(e, include_walls=True):
+    """Average stress tensor (2x2, Pa, compression positive) from contact forces."""
+    x = e.x.to_numpy().astype(float)
+    pc = pair_contacts(e)
+    f = contact_force_vectors(pc)
+    sigma = np.einsum("ci,cj->ij", f, x[pc["b"]] - x[pc["a"]])
+    if include_walls:
+        wc = wall_contacts(e)
+        sigma += np.einsum("ci,cj->ij", contact_force_vectors(wc), x[wc["b"]] - wc["c"])
+    return sigma / volume(e)
+
+
+def synchronous_velocities(e):
+    """Body velocities (m/s) and spins (rad/s) at the current time, not the half step."""
+    half = 0.5 * e.dt
+    v = e.v.to_numpy().astype(float) + half * e.f.to_numpy() / e.mass.to_numpy()[:, None]
+    w = e.w.to_numpy().astype(float) + half * e.torque.to_numpy() / e.inertia.to_numpy()
+    return v, w
+
+
+def kinetic_energy(e):
+    """Translational plus rotational kinetic energy, J."""
+    v, w = synchronous_velocities(e)
+    m, inertia = e.mass.to_numpy().astype(float), e.inertia.to_numpy().astype(float)
+    return 0.5 * float(np.sum(m * np.sum(v**2, axis=1)) + np.sum(inertia * w**2))
+
+
+def elastic_energy(e):
+    """Energy stored in normal and tangential springs of grain and wall contacts, J."""
+    mat = e.material
+    total = 0.0
+    for c, kn, kt in ((pair_contacts(e), mat.kn, mat.kt), (wall_contacts(e), mat.wall_kn, mat.wall_kt)):
+        total += 0.5 * np.sum(kn * c["scale"] * c["overlap"] ** 2)
+        total += 0.5 * np.sum(c["ft"] ** 2 / (kt * c["scale"]))
+    return float(total)
+
+
+def max_speed(e):
+    """Largest body speed, m/s."""
+    v, _ = synchronous_velocities(e)
+    return float(np.sqrt(np.max(np.sum(v**2, axis=1)))) if len(v) else 0.0
+
+
+def grain_pairs(e):
+    """Distinct grain-grain contacts as an (M, 2) array of body indices (a < b)."""
+    pc = pair_contacts(e)
+    if len(pc["a"]) == 0:
+        return np.zeros((0, 2), np.int64)
+    return np.unique(np.stack([pc["a"], pc["b"]], axis=1), axis=0)
+
+
+def coordination(e):
+    """Mean number of grain contacts per grain, 2 N_c / N_g."""
+    return 2.0 * len(grain_pairs(e)) / e.nb
+
+
+def unbalanced_force_ratio(e):
+    """Mean |net force on a body| over mean |grain contact force| (0 at equilibrium)."""
+    pc = pair_contacts(e)
+    if len(pc["fn"]) == 0:
+        return float("inf")
+    mean_contact = np.mean(np.hypot(pc["fn"], pc["ft"]))
+    net = np.linalg.norm(e.f.to_numpy().astype(float), axis=1)
+    return float(np.mean(net) / mean_contact)
+
+
+def porosity(e):
+    """1 - solid area / box area (solid area of clumps from the union of members)."""
+    x0, x1, y0, y1 = box(e)
+    return 1.0 - float(np.sum(e.assembly.area)) / ((x1 - x0) * (y1 - y0))

@@ -1,0 +1,185 @@
+"""Scenes: typed, validated descriptions of what a run models (REFERENCE sections 1-3).
+
+A scene is plain data. `Scene.from_dict` / `Scene.from_toml` reject unknown keys, wrong
+types and out-of-range values with a message naming the parameter, the value and the
+accepted range, before any work starts. Units are SI (m, kg, s, N, Pa); 2D with
+thickness `t`.
+"""
+from dataclasses import dataclass, field, fields, asdict, replace
+import math
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
+from .runtime import ARCHES, PRECISIONS
+
+INF = math.inf
+
+
+class SceneError(ValueError):
+    """A scene parameter is missing, unknown, of the wrong type or out of range."""
+
+
+def _spec(default, lo=-INF, hi=INF, kind=float, choices=None, open_lo=False, doc=""):
+    """A dataclass field with its accepted range, checked by `_validate`."""
+    return field(default=default, metadata=dict(lo=lo, hi=hi, kind=kind, choices=choices,
+                                                open_lo=open_lo, doc=doc))
+
+
+def _check(name, value, meta):
+    kind, choices = meta["kind"], meta["choices"]
+    if choices is not None:
+        if value not in choices:
+            raise SceneError(f"{name}={value!r} is not one of {list(choices)}")
+        return
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise SceneError(f"{name}={value!r} must be true or false")
+        return
+    if kind in (int, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SceneError(f"{name}={value!r} must be a number")
+        if kind is int and int(value) != value:
+            raise SceneError(f"{name}={value!r} must be an integer")
+        if not math.isfinite(value):
+            raise SceneError(f"{name}={value!r} must be finite")
+        lo, hi = meta["lo"], meta["hi"]
+        bad_lo = value <= lo if meta["open_lo"] else value < lo
+        if bad_lo or value > hi:
+            left = "(" if meta["open_lo"] else "["
+            raise SceneError(f"{name}={value!r} is outside the accepted range {left}{lo}, {hi}]")
+
+
+def _validate(obj, prefix):
+    for f in fields(obj):
+        value = getattr(obj, f.name)
+        if value is None and f.default is None:
+            continue  # optional, derived later
+        if f.metadata:
+            _check(f"{prefix}{f.name}", value, f.metadata)
+
+
+@dataclass(frozen=True)
+class Material:
+    """Contact law (REFERENCE section 2) and solid properties."""
+    kn: float = _spec(1.5e7, 0, open_lo=True, doc="grain-grain normal stiffness, N/m")
+    kt: float = _spec(1.0e7, 0, open_lo=True, doc="grain-grain tangential stiffness, N/m")
+    mu: float = _spec(0.45, 0, 100, doc="grain-grain friction coefficient")
+    wall_kn: float = _spec(1.5e7, 0, open_lo=True, doc="wall normal stiffness, N/m")
+    wall_kt: float = _spec(1.0e7, 0, open_lo=True, doc="wall tangential stiffness, N/m")
+    wall_mu: float = _spec(0.0, 0, 100, doc="wall friction coefficient")
+    density: float = _spec(2650.0, 0, open_lo=True, doc="solid density, kg/m^3")
+    thickness: float = _spec(1.0, 0, open_lo=True, doc="out-of-plane thickness, m")
+
+
+@dataclass(frozen=True)
+class Grains:
+    """What the grains are (REFERENCE section 1)."""
+    n: int = _spec(300, 1, 10_000_000, kind=int, doc="number of grains")
+    shape: str = _spec("clump", kind=str, choices=("disk", "clump"), doc="disk or clump")
+    a2: float = _spec(1.56, 1.0, 10.0, doc="shape factor a^2 (major/minor)")
+    clump_disks: int = _spec(None, 2, 512, kind=int, doc="member disks per clump (None: Table 1)")
+    radius: float = _spec(1e-3, 0, open_lo=True, doc="equivalent radius R, m")
+    case: int = _spec(1, kind=int, choices=(1, 2, 3), doc="orientation: 1 random, 2 horizontal, 3 vertical")
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """Time integration, damping, neighbour search, precision and runtime."""
+    dt: float = _spec(None, 0, open_lo=True, doc="time step, s (None: safety*sqrt(m_min/k_max))")
+    safety: float = _spec(0.2, 0, 1.0, open_lo=True, doc="time step fraction of sqrt(m_min/k_max)")
+    damping: float = _spec(0.7, 0, 0.99, doc="local non-viscous damping coefficient")
+    skin: float = _spec(0.3, 0, 5.0, open_lo=True, doc="Verlet skin, fraction of the smallest member radius")
+    update_every: int = _spec(500, 0, 10_000_000, kind=int, doc="cycles between grain stiffness updates (0: off)")
+    precision: str = _spec("float64", kind=str, choices=PRECISIONS, doc="float64 or float32")
+    arch: str = _spec("cpu", kind=str, choices=ARCHES, doc="Taichi arch")
+    threads: int = _spec(None, 1, 4096, kind=int, doc="CPU threads (None: all)")
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """Sample preparation and biaxial test (REFERENCE section 3)."""
+    aspect: float = _spec(2.0, 0.1, 10.0, doc="box width / height")
+    initial_solid_fraction: float = _spec(0.35, 0.01, 0.7, doc="solid fraction of the random cloud")
+    confinement: float = _spec(1e5, 0, 1e9, open_lo=True, doc="confining stress, Pa")
+    servo_alpha: float = _spec(0.5, 0, 1.0, open_lo=True, doc="servo relaxation factor (PFC gain)")
+    max_wall_speed: float = _spec(0.05, 0, 100.0, open_lo=True, doc="servo wall speed cap, m/s")
+    stress_tolerance: float = _spec(0.01, 0, 0.5, open_lo=True, doc="relative wall stress error at equilibrium")
+    equilibrium: str = _spec("force_ratio", kind=str, choices=("force_ratio", "speed"),
+                             doc="equilibrium criterion")
+    force_ratio: float = _spec(1e-4, 0, 1.0, open_lo=True, doc="unbalanced force ratio at equilibrium")
+    speed: float = _spec(1e-9, 0, 1.0, open_lo=True, doc="largest grain speed at equilibrium, m/s")
+    max_cycles: int = _spec(2_000_000, 1, 10**10, kind=int, doc="cycle limit of each phase")
+    small_strain: float = _spec(0.01, 1e-5, 0.1, doc="axial strain of the modulus tests")
+    full_strain: float = _spec(0.12, 0, 0.5, doc="axial strain of the full biaxial test (0: skip)")
+    strain_rate: float = _spec(None, 0, open_lo=True, doc="axial strain rate, 1/s (None: from inertial_number)")
+    inertial_number: float = _spec(1e-3, 0, 1.0, open_lo=True, doc="target inertial number of the loading")
+    seed: int = _spec(0, 0, 2**63 - 1, kind=int, doc="random seed")
+
+
+_SECTIONS = {"material": Material, "grains": Grains, "numerics": Numerics, "protocol": Protocol}
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A whole run: material, grains, numerics, protocol."""
+    material: Material = field(default_factory=Material)
+    grains: Grains = field(default_factory=Grains)
+    numerics: Numerics = field(default_factory=Numerics)
+    protocol: Protocol = field(default_factory=Protocol)
+
+    def __post_init__(self):
+        for name, cls in _SECTIONS.items():
+            _validate(getattr(self, name), f"{name}.")
+        g = self.grains
+        if g.shape == "disk" and g.a2 != 1.0:
+            raise SceneError(f"grains.a2={g.a2} needs grains.shape='clump' (disks have a2 = 1.0)")
+
+    @classmethod
+    def from_dict(cls, data):
+        """Build from nested dicts {section: {key: value}}; unknown keys are errors."""
+        if not isinstance(data, dict):
+            raise SceneError("a scene must be a table of sections")
+        parts = {}
+        for name, value in data.items():
+            if name not in _SECTIONS:
+                raise SceneError(f"unknown scene section {name!r}; accepted: {list(_SECTIONS)}")
+            section = _SECTIONS[name]
+            known = {f.name for f in fields(section)}
+            if not isinstance(value, dict):
+                raise SceneError(f"scene section {name!r} must be a table")
+            for key in value:
+                if key not in known:
+                    raise SceneError(f"unknown key {name}.{key}; accepted: {sorted(known)}")
+            parts[name] = section(**value)
+        return cls(**parts)
+
+    @classmethod
+    def from_toml(cls, path):
+        """Load a scene from a TOML file with [material], [grains], [numerics], [protocol]."""
+        try:
+            with open(path, "rb") as fh:
+                data = tomllib.load(fh)
+        except OSError as exc:
+            raise SceneError(f"scene file {path!r} cannot be read: {exc}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise SceneError(f"scene file {path!r} is not valid TOML: {exc}") from None
+        return cls.from_dict(data)
+
+    def to_dict(self):
+        return {name: asdict(getattr(self, name)) for name in _SECTIONS}
+
+    def with_changes(self, **sections):
+        """A copy with some keys changed: with_changes(grains={'a2': 3.0})."""
+        parts = {}
+        for name, changes in sections.items():
+            if name not in _SECTIONS:
+                raise SceneError(f"unknown scene section {name!r}")
+            known = {f.name for f in fields(_SECTIONS[name])}
+            for key in changes:
+                if key not in known:
+                    raise SceneError(f"unknown key {name}.{key}; accepted: {sorted(known)}")
+            parts[name] = replace(getattr(self, name), **changes)
+        return replace(self, **parts)
