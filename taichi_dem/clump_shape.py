@@ -34,13 +34,21 @@ sqrt(B**2 cos**2 t + A**2 sin**2 t)``, outward unit normal ``n(t) = (B cos t, A 
    ``0.45 R``).
 4. *Coverage guard.*  For few disks on an elongated ellipse the members of radius
    ``0.55*r_max`` may no longer overlap along the major axis.  The reach is then raised
-   (bisection, up to ``REACH_MAX = 0.9``) until the members' chords on the major axis
-   overlap each other by at least ``AXIS_OVERLAP * sqrt(A*B)``; if even ``REACH_MAX``
+   (bisection, up to ``REACH_MAX = 0.9``) until the chords that the upper-half members
+   cut on the major axis overlap their neighbours' by at least ``AXIS_OVERLAP * sqrt(A*B)``
+   (``0.02 R``); if even ``REACH_MAX``
    does not achieve it, ``N`` is rejected (see :func:`min_disks`).
 
 ``N`` must be even: the layout is then symmetric about both body axes, so the union's
 centroid is at the origin and its principal axes are the body axes.  The rule is
-deterministic, uses no random numbers, and is exact for any ``a2 >= 1``.
+deterministic (no random numbers) and works for any ``a2 >= 1``; every member touches the
+ellipse, and the clump touches the circle of radius ``a*R`` at the two tips, so it fits the
+disk it replaces.  As ``N`` grows at fixed reach the spacing goes to zero, so the
+roughness (about ``s**2``), the area and the polar-moment deficits go to zero.
+
+Public API: :func:`make_clump` -> :class:`ClumpShape`, :func:`default_disks`,
+:func:`min_disks`, :func:`union_area_moment`, :func:`union_boundary_arcs`,
+:func:`roughness`, :func:`envelope_gap`, :func:`semi_axes`, :func:`ellipse_polar_moment`.
 
 Exact union measures
 --------------------
@@ -125,19 +133,18 @@ def _tangent_params(A: float, B: float, n_disks: int, reach: float) -> np.ndarra
     W /= W[-1]
     targets = np.arange(n_disks) / n_disks
     tk = np.interp(targets, W, t)
-    # enforce the exact symmetries t -> -t and t -> pi - t (interpolation is symmetric to
-    # rounding only): mirror the first quadrant's values
-    out = np.empty(n_disks)
-    for k in range(n_disks):
-        q = targets[k]
-        if q <= 0.25:
-            out[k] = tk[k]
-        elif q <= 0.5:
-            out[k] = math.pi - tk[(n_disks // 2 - k) % n_disks]
-        elif q <= 0.75:
-            out[k] = math.pi + tk[(k - n_disks // 2) % n_disks]
-        else:
-            out[k] = 2.0 * math.pi - tk[(n_disks - k) % n_disks]
+    # impose the symmetries t -> pi - t and t -> -t exactly (the interpolation has them to
+    # rounding only): quarters 2-4 are images of the first quarter, q in [0, 1/4]
+    half = n_disks // 2
+    k = np.arange(n_disks)
+    q = targets
+    out = tk.copy()
+    second = (q > 0.25) & (q <= 0.5)
+    third = (q > 0.5) & (q <= 0.75)
+    fourth = q > 0.75
+    out[second] = math.pi - tk[half - k[second]]
+    out[third] = math.pi + tk[k[third] - half]
+    out[fourth] = 2.0 * math.pi - tk[n_disks - k[fourth]]
     return out
 
 

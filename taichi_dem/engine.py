@@ -117,7 +117,7 @@ class Engine:
         self._cell_size = cell
         self.pairs = self._new_pairs(pair_capacity)
         self.rebuild()
-        self._forces(self.pairs, self.frictional)
+        self._forces(self.pairs, self.frictional, 0.0)
 
     # ------------------------------------------------------------------ set-up
     def _load_assembly(self, a):
@@ -224,7 +224,7 @@ class Engine:
         for _ in range(n):
             if self._kick_drift(self.pairs):
                 self.rebuild()
-            self._forces(self.pairs, self.frictional)
+            self._forces(self.pairs, self.frictional, self.dt_value)
             self.cycle += 1
             self.time += self.dt_value
             if self.with_scale and self.cycle % every == 0:
@@ -325,10 +325,10 @@ class Engine:
         return gap
 
     @ti.kernel
-    def _forces(self, pl: ti.template(), friction: ti.template()):
+    def _forces(self, pl: ti.template(), friction: ti.template(), dt: float):
+        """Contact forces at the current positions; shear springs advance by `dt` (s)."""
         kn, kt, mu = self.params[0], self.params[1], self.params[2]
         wkn, wkt, wmu = self.params[3], self.params[4], self.params[5]
-        dt = self.params[7]
         for b in self.f:
             self.f[b] = ti.Vector([0.0, 0.0])
             self.torque[b] = 0.0

@@ -342,7 +342,8 @@ class SnapshotRenderer:
                                       plain=plain_color, disk_grain=disk_grain, what="disks")
                 if disk_sides is None:
                     rpx = float(np.median(r)) * s
-                    disk_sides = 8 if rpx < 6 else 12 if rpx < 12 else 16 if rpx < 24 else 32 if rpx < 60 else 64
+                    disk_sides = next((k for lim, k in ((6, 8), (12, 12), (24, 16), (60, 32))
+                                       if rpx < lim), 64)
                 mesh = _polygon_mesh(_disk_polygons(xy, r, int(disk_sides)), 0.0)
                 mesh.cell_data["rgb"] = rgb
                 self._add(mesh, scalars="rgb", rgb=True)

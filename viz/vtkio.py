@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import base64
 import os
-import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -46,10 +45,8 @@ def _as_vtk_array(values, n, name):
     a = np.asarray(values)
     if a.dtype == bool:
         a = a.astype(np.uint8)
-    elif a.dtype.kind == "f" and a.dtype not in _VTK_TYPES:
-        a = a.astype(np.float64)
-    elif a.dtype.kind in "iu" and a.dtype.newbyteorder("=") not in _VTK_TYPES:
-        a = a.astype(np.int64)
+    elif a.dtype.kind == "f" and a.dtype.newbyteorder("=") not in _VTK_TYPES:
+        a = a.astype(np.float64)  # float16, longdouble
     elif a.dtype.kind not in "fiu":
         raise TypeError(f"array {name!r}: dtype {a.dtype} cannot go to VTK")
     if a.ndim == 0:
@@ -199,6 +196,3 @@ class PvdSeries:
         lines.append("  </Collection>\n</VTKFile>\n")
         return write_text_atomic(self.path, "".join(lines))
 
-
-if sys.byteorder != "little":  # pragma: no cover - the arrays are converted, noted for readers
-    pass

@@ -1,0 +1,58 @@
+"""Sample generation: the size mix and a random cloud of non-overlapping disks in a box.
+
+Size mix (REFERENCE section 1, number fractions): 40 % 0.8 R, 32.5 % 1.0 R, 27.5 % 1.2 R.
+"""
+import numpy as np
+
+SIZE_MIX = ((0.8, 0.40), (1.0, 0.325), (1.2, 0.275))
+
+
+def size_mix(n, radius, rng):
+    """Equivalent radii (m) of `n` grains with the paper's number fractions, shuffled."""
+    counts = [int(round(frac * n)) for _, frac in SIZE_MIX]
+    counts[1] = n - counts[0] - counts[2]
+    r = np.concatenate([np.full(c, f * radius) for (f, _), c in zip(SIZE_MIX, counts)])
+    rng.shuffle(r)
+    return r
+
+
+def random_cloud(radii, aspect, solid_fraction, rng, max_tries=2000):
+    """Place disks of `radii` at random without overlap in a box of width/height `aspect`.
+
+    The box is sized so that the disks fill `solid_fraction` of it. Random sequential
+    addition, largest disks first, on a hash grid. Returns (positions (n, 2), box).
+    Raises ValueError when a disk finds no room after `max_tries` attempts.
+    """
+    radii = np.asarray(radii, float)
+    n = len(radii)
+    area = np.pi * np.sum(radii**2) / solid_fraction
+    height = np.sqrt(area / aspect)
+    width = aspect * height
+    cell = 2 * radii.max()
+    grid = {}
+    pos = np.zeros((n, 2))
+    order = np.argsort(-radii, kind="stable")
+    for i in order:
+        r = radii[i]
+        for _ in range(max_tries):
+            p = rng.uniform([r, r], [width - r, height - r])
+            cx, cy = int(p[0] // cell), int(p[1] // cell)
+            ok = True
+            for gx in (cx - 1, cx, cx + 1):
+                for gy in (cy - 1, cy, cy + 1):
+                    for j in grid.get((gx, gy), ()):
+                        if np.sum((pos[j] - p) ** 2) < (r + radii[j]) ** 2:
+                            ok = False
+                            break
+                    if not ok:
+                        break
+                if not ok:
+                    break
+            if ok:
+                pos[i] = p
+                grid.setdefault((cx, cy), []).append(i)
+                break
+        else:
+            raise ValueError(f"protocol.initial_solid_fraction={solid_fraction} is too dense: "
+                             f"a disk found no room after {max_tries} tries; lower it")
+    return pos, (0.0, width, 0.0, height)

@@ -1,0 +1,49 @@
+"""Protocols: plain Python that drives the engine through the paper's phases.
+
+Each phase runs in chunks of cycles and checks its stopping criterion between chunks;
+a phase that does not converge within its cycle limit raises with what it reached.
+"""
+import numpy as np
+
+from . import measure
+from .engine import LEFT, RIGHT, BOTTOM, TOP
+
+
+class ConvergenceError(RuntimeError):
+    """A phase did not reach its criterion within its cycle limit."""
+
+
+def stress_error(engine, target, walls=(LEFT, RIGHT, BOTTOM, TOP)):
+    """Largest relative error |sigma_wall - target| / target over `walls`."""
+    s = measure.wall_stress(engine)
+    return max(abs(s[measure_name] - target) for measure_name in
+               [("left", "right", "bottom", "top")[w] for w in walls]) / target
+
+
+def confine(engine, stress, *, alpha=0.5, max_speed=0.05, tolerance=0.01, force_ratio=1e-4,
+            speed=None, max_cycles=1_000_000, chunk=250, progress=None):
+    """Servo all four walls to `stress` (Pa) until equilibrium.
+
+    Equilibrium: every wall within `tolerance` of the target and the unbalanced force
+    ratio below `force_ratio` (or, if `speed` is given, every body slower than `speed`
+    m/s). Returns the number of cycles run.
+    """
+    for wall in (LEFT, RIGHT, BOTTOM, TOP):
+        engine.set_wall_servo(wall, stress, alpha=alpha, max_speed=max_speed)
+    start = engine.cycle
+    while engine.cycle - start < max_cycles:
+        engine.step(chunk)
+        err = stress_error(engine, stress)
+        if speed is None:
+            still = measure.unbalanced_force_ratio(engine)
+            done = still < force_ratio
+        else:
+            still = measure.max_speed(engine)
+            done = still < speed
+        if progress is not None:
+            progress(engine.cycle - start, err, still)
+        if err < tolerance and done:
+            return engine.cycle - start
+    raise ConvergenceError(f"confinement to {stress:.3g} Pa did not converge in {max_cycles} "
+                           f"cycles: stress error {err:.3g}, criterion value {still:.3g}; raise "
+                           f"protocol.max_cycles or loosen the tolerance")
