@@ -204,5 +204,9 @@ def case_distribution(case, a2, orientation="eq2"):
     phi = phi_eq3(a2, c)
     if abs(phi) >= 1.0:
         raise DistributionError(f"a2 must be < 5 for case {c} (Eq. 3 needs |phi| < 1; got a2 = {a2})")
-    alignment = 0.0 if c == 2 else HALF_PI
-    return ContactDistribution(a2, ThetaEq3(phi), q, alignment, label=f"case {c}")
+    return ContactDistribution(a2, ThetaEq3(phi), q, case_alignment(c), label=f"case {c}")
+
+
+def case_alignment(case):
+    """Major-axis angle (rad) of the aligned grains of a case: 0 (case 2), pi/2 (case 3), else None."""
+    return {"2": 0.0, "3": HALF_PI}.get(str(case))

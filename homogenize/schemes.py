@@ -90,8 +90,8 @@ def invert(T):
 class ElasticModuli:
     """2D elastic moduli of a scheme. Stiffness ``C`` and compliance ``S`` (2x2x2x2,
     symmetrised; Pa and 1/Pa), ``E1``, ``E2`` (Pa), ``nu12``, ``nu21``, shear ``G12`` (Pa),
-    2D bulk modulus ``bulk = 1/(S_iijj)`` (Pa). ``fabric``: ``F`` (m^-1... per contact
-    density times m, static scheme only); ``stderr``: sampling standard errors (tables)."""
+    2D bulk modulus ``bulk = 1/S_iijj`` (Pa), ``density`` ``N/V`` (1/m^3); ``fabric``: ``F``
+    (1/m^2, static scheme only); ``stderr``: sampling standard errors (tables only)."""
 
     scheme: str
     C: np.ndarray

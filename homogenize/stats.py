@@ -10,7 +10,7 @@ rad, lengths in m.
 import numpy as np
 from scipy import stats as sps
 
-from .distributions import OrientationEq2, OrientationUniform, phi_eq3
+from .distributions import OrientationEq2, OrientationUniform, case_alignment, phi_eq3
 from .geometry import HALF_PI, TWO_PI, branch_length_range, wrap_half
 
 
@@ -160,7 +160,7 @@ def contact_statistics(table, bins=18):
     out["phi_fit"] = fit
     cond = conditional_theta_a(th, ta, bins_theta=12, bins_theta_a=bins)
     if case in ("2", "3"):
-        alpha0 = 0.0 if case == "2" else HALF_PI
+        alpha0 = case_alignment(case)
         centres = 0.5 * (np.array(cond["theta_edges"][:-1]) + np.array(cond["theta_edges"][1:]))
         cond["theta_a_max"] = wrap_half(alpha0 - centres + HALF_PI).tolist()
     out["theta_a_given_theta"] = cond
@@ -176,7 +176,7 @@ def contact_statistics(table, bins=18):
         out["theta_a_vs_eq2"] = {name: {"eq2": distance_to(x, eq2, bins), "uniform": distance_to(x, iso, bins)}
                                  for name, x in (("theta_a", ta), ("theta_b", tb))}
         if case in ("2", "3"):
-            alpha0 = 0.0 if case == "2" else HALF_PI
+            alpha0 = case_alignment(case)
             m = wrap_half(alpha0 - th + HALF_PI)
             out["theta_a_offset_vs_eq2"] = {
                 name: {"eq2": distance_to(wrap_half(x - m), eq2, bins),

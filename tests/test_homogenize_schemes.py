@@ -36,15 +36,19 @@ def test_disks_closed_forms_from_a_synthetic_table(scheme):
         se = m.stderr[key]
         assert 0 < se < 3 * abs(ref) / np.sqrt(40_000)
         assert abs(getattr(m, key) - ref) < 4 * se
-    assert m.bulk == pytest.approx(DENSITY * (2 * R) ** 2 * KN / 4, rel=1e-12)  # <n n> = I/2 exactly? no:
-    # the bulk modulus of disks needs only tr<n n> = 1, exact for any table
+    bulk = DENSITY * (2 * R) ** 2 * KN / 4
+    assert abs(m.bulk - bulk) < 4 * m.stderr["bulk"]
+    # both schemes give the same bulk modulus, up to second order in the sampled anisotropy
+    other = from_contacts(tab.normals, tab.branch, KN, KT, tab.sample["volume"],
+                          SCHEMES[1 - SCHEMES.index(scheme)], groups=0)
+    assert other.bulk == pytest.approx(m.bulk, rel=1e-4)
 
 
 def test_disks_equal_stiffnesses_make_the_schemes_coincide():
     for case in ("isotropic", "1"):
         k = model(1.0, case, DENSITY, R, KN, KN, "kinematic")
         s = model(1.0, case, DENSITY, R, KN, KN, "static")
-        np.testing.assert_allclose(to_arr(k), to_arr(s), rtol=1e-12)
+        np.testing.assert_allclose(to_arr(k), to_arr(s), rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(k.C, s.C, rtol=1e-12, atol=1e-9 * np.abs(k.C).max())
     assert model(1.0, 1, DENSITY, R, KN, KT, "kinematic").bulk == pytest.approx(
         model(1.0, 1, DENSITY, R, KN, KT, "static").bulk, rel=1e-12)

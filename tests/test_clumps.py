@@ -1,0 +1,99 @@
+"""Clump dynamics (issue 3): rigid bodies of member disks and the Eq. 1 stiffness update."""
+import math
+import numpy as np
+import pytest
+
+from taichi_dem import Assembly, Engine, Material, Numerics, LEFT, RIGHT, BOTTOM, TOP, measure
+from taichi_dem.clump_shape import make_clump
+from taichi_dem.validation import press_clumps
+
+R = 1e-3
+KN = 1.5e7
+
+
+@pytest.fixture(scope="module")
+def pressed():
+    runs = {u: press_clumps(update_every=u, cycles=3000, turn=0.0, max_overlap=0.2)
+            for u in (1, 0, 500)}
+    for r in runs.values():
+        r["touch"] = r["overlap"] > 0
+    return runs
+
+
+def test_fig3_update_every_cycle_gives_grain_stiffness_kn(pressed):
+    r = pressed[1]
+    m = r["touch"]
+    assert r["n_sub"][m].max() >= 5                 # several member contacts are involved
+    secant = r["force"][m] / (KN * r["overlap"][m])
+    assert np.all(np.abs(secant - 1) < 0.02)
+    slope = np.polyfit(r["overlap"][m], r["force"][m], 1)[0]
+    assert abs(slope / KN - 1) < 0.02
+
+
+def test_fig3_without_update_the_slope_jumps_with_member_contacts(pressed):
+    r = pressed[0]
+    m = r["touch"]
+    ov, f, ns = r["overlap"][m], r["force"][m], r["n_sub"][m]
+    one = ns == 1
+    slope_one = np.polyfit(ov[one], f[one], 1)[0]
+    many = ns == ns.max()
+    slope_many = np.polyfit(ov[many], f[many], 1)[0]
+    assert abs(slope_one / KN - 1) < 1e-6          # one member contact: exactly kN
+    assert slope_many > 3 * slope_one               # more member contacts: much stiffer
+
+
+def test_fig3_update_every_500_cycles_error_bound(pressed):
+    r = pressed[500]
+    m = r["touch"]
+    error = np.abs(r["force"][m] / (KN * r["overlap"][m]) - 1)
+    # measured 0.32 at this pressing speed (0.2 R over 3000 cycles); the unscaled error is 2.6
+    assert error.max() < 0.35
+    assert error.max() < 0.2 * np.abs(pressed[0]["force"][m] / (KN * r["overlap"][m]) - 1).max()
+    # right after an update the grain is back on kN
+    updated = (np.arange(len(m)) + 1) % 500 == 0
+    assert np.all(error[updated[m]] < 0.02)
+
+
+def _free_clump(v, w, a2=3.0):
+    shape = make_clump(a2, 32, R)
+    a = Assembly.clumps(x=[[0.0, 0.0]], angle=[0.3], shapes=[shape], shape_index=[0])
+    a.v[0], a.w[0] = v, w
+    return Engine(a, (-1.0, 1.0, -1.0, 1.0), Material(), Numerics(damping=0.0))
+
+
+def test_free_spinning_clump_keeps_angular_momentum_and_energy():
+    e = _free_clump(v=(0.0, 0.0), w=50.0)
+    L0 = e.inertia.to_numpy()[0] * e.w.to_numpy()[0]
+    K0 = measure.kinetic_energy(e)
+    e.step(100_000)
+    L1 = e.inertia.to_numpy()[0] * e.w.to_numpy()[0]
+    assert abs(L1 - L0) / abs(L0) < 1e-8
+    assert abs(measure.kinetic_energy(e) - K0) / K0 < 1e-8
+    assert abs(e.angle.to_numpy()[0] - (0.3 + 50.0 * e.time)) < 1e-6
+
+
+def test_translating_clump_keeps_its_shape_exactly():
+    e = _free_clump(v=(0.3, -0.2), w=7.0)
+    def distances():
+        p = measure.disk_positions(e)
+        return np.linalg.norm(p[:, None] - p[None], axis=2)
+    d0 = distances()
+    e.step(20_000)
+    assert np.max(np.abs(distances() - d0)) < 1e-12 * R / 1e-3
+    centroid = measure.disk_positions(e).mean(axis=0)   # symmetric layout: mean = centre
+    assert np.allclose(centroid, e.x.to_numpy()[0], atol=1e-15)
+
+
+def test_clump_squeezed_between_walls_balances():
+    shape = make_clump(2.25, 28, R)
+    A = shape.semi_axes[0]
+    a = Assembly.clumps(x=[[0.0, 0.0]], angle=[0.2], shapes=[shape], shape_index=[0])
+    gap = 0.98 * A       # walls closer than the half length: member overlaps at both ends
+    e = Engine(a, (-gap, gap, -5 * A, 5 * A), Material(mu=0.3, wall_mu=0.3), Numerics(update_every=50))
+    e.step(30_000)
+    fl, fr = e.wall_force.to_numpy()[[LEFT, RIGHT]]
+    assert fl > 0 and abs(fl - fr) / fl < 1e-6
+    wc = measure.wall_contacts(e)
+    for wall, force in ((LEFT, fl), (RIGHT, fr)):
+        assert wc["fn"][wc["wall"] == wall].sum() == pytest.approx(force, rel=1e-9)
+    assert np.linalg.norm(e.f.to_numpy()[0]) < 1e-6 * fl
