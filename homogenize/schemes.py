@@ -155,20 +155,19 @@ def _static_sums(w, n, lbar, Kinv):
 
 def _static_compliance(F, T):
     """``S_ijkl = T_ikpq A_pj A_ql`` with ``A = F^-1`` (so ``m = A^T n``)."""
-    try:
-        A = np.linalg.inv(F)
-    except np.linalg.LinAlgError as exc:
-        raise SchemeError("the fabric tensor F is singular (too few or collinear contacts)") from exc
+    if not np.all(np.isfinite(F)) or np.linalg.cond(F) > 1e12:
+        raise SchemeError("the fabric tensor F is singular (too few or collinear contacts)")
+    A = np.linalg.inv(F)
     return np.einsum("ikpq,pj,ql->ijkl", T, A, A), A
 
 
 def _finish(scheme, density, C=None, F=None, T=None, stderr=None):
     if scheme == "kinematic":
         Cs = symmetrise(C)
-        try:
-            S = from_mandel(np.linalg.inv(to_mandel(Cs)))
-        except np.linalg.LinAlgError as exc:
-            raise SchemeError("the kinematic stiffness is singular (too few contacts)") from exc
+        Cm = to_mandel(Cs)
+        if not np.all(np.isfinite(Cm)) or np.linalg.cond(Cm) > 1e12:
+            raise SchemeError("the kinematic stiffness is singular (too few or collinear contacts)")
+        S = from_mandel(np.linalg.inv(Cm))
         return moduli_from_compliance(scheme, S, density, C=Cs, stderr=stderr)
     S, _ = _static_compliance(F, T)
     return moduli_from_compliance(scheme, S, density, fabric=F, stderr=stderr)

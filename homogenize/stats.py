@@ -23,7 +23,10 @@ def histogram(values, lo, hi, bins):
 
 
 def normalised_branch_length(l, a2, radius):
-    """``(l - 2B) / (2A - 2B)`` in ``[0, 1]`` for equal grains (Ng 1999); ``l / 2R`` for disks."""
+    """``(l - 2B) / (2A - 2B)``, in ``[0, 1]`` for equal grains (Ng 1999); ``l / 2R`` for disks.
+
+    With a size mix values fall outside ``[0, 1]``; the histogram widens to hold them all.
+    """
     lo, hi = branch_length_range(a2, radius)
     l = np.asarray(l, float)
     return l / lo if hi - lo <= 1e-12 * hi else (l - lo) / (hi - lo)
@@ -149,8 +152,9 @@ def contact_statistics(table, bins=18):
     }
     if a2 is not None and radius is not None:
         lo, hi = branch_length_range(a2, radius)
-        h = histogram(normalised_branch_length(table["l"], a2, radius), 0.0,
-                      1.0 if hi - lo > 1e-12 * hi else 2.0, bins)
+        lam = normalised_branch_length(table["l"], a2, radius)
+        top = 1.0 if hi - lo > 1e-12 * hi else 2.0      # disks: l / 2R, around 1
+        h = histogram(lam, min(0.0, float(lam.min())), max(top, float(lam.max()) * (1 + 1e-12)), bins)
         h["l_min"], h["l_max"] = float(lo), float(hi)
         out["histograms"]["branch_length_normalised"] = h
     fit = fit_phi(th)

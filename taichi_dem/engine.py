@@ -224,11 +224,11 @@ class Engine:
         for _ in range(n):
             if self._kick_drift(self.pairs):
                 self.rebuild()
-            self._forces(self.pairs, self.frictional, self.dt_value)
             self.cycle += 1
             self.time += self.dt_value
             if self.with_scale and self.cycle % every == 0:
                 self._update_stiffness(self.pairs)
+            self._forces(self.pairs, self.frictional, self.dt_value)
             if self.cycle % 256 == 0:
                 self.check_health()
 

@@ -10,14 +10,15 @@ import numpy as np
 from .assembly import Assembly
 from .clump_shape import make_clump
 from .engine import Engine
+from . import measure
 from .scene import Material, Numerics
 
-HEAVY_DENSITY = 1e15  # kg/m^3: contact forces change no velocity measurably
+HEAVY_DENSITY = 1e21  # kg/m^3: contact forces change no velocity measurably
 
 
 def press_clumps(a2=1.0, n_disks=12, update_every=1, max_overlap=0.1, cycles=4000,
-                 radius=1e-3, kn=1.5e7, turn=np.pi / 12, precision="float64"):
-    """Press two clumps together; return dict of arrays overlap (m), force (N), n_sub.
+                 radius=1e-3, kn=1.5e7, turn=0.0, sample_every=1, precision="float64"):
+    """Press two clumps together; return dict of arrays cycle, overlap (m), force (N), n_sub.
 
     overlap: grain overlap 2 a R - centre distance; force: normal force on clump b;
     n_sub: number of member disk-disk contacts; max_overlap in units of R.
@@ -33,14 +34,15 @@ def press_clumps(a2=1.0, n_disks=12, update_every=1, max_overlap=0.1, cycles=400
     box = (-4 * reach, 6 * reach, -3 * reach, 3 * reach)
     e = Engine(a, box, Material(kn=kn, kt=kn / 1.5, mu=0.0),
                Numerics(dt=dt, damping=0.0, update_every=update_every, precision=precision))
-    from . import measure
-    overlap, force, n_sub = [], [], []
-    for _ in range(cycles):
-        e.step()
+    cycle, overlap, force, n_sub = [], [], [], []
+    for _ in range(cycles // sample_every):
+        e.step(sample_every)
+        cycle.append(e.cycle)
         x = e.x.to_numpy()
         d = x[1] - x[0]
         dist = np.linalg.norm(d)
         overlap.append(2 * reach - dist)
         force.append(float(e.f.to_numpy()[1] @ d / dist))
         n_sub.append(len(measure.pair_contacts(e)["i"]))
-    return dict(overlap=np.array(overlap), force=np.array(force), n_sub=np.array(n_sub))
+    return dict(cycle=np.array(cycle), overlap=np.array(overlap), force=np.array(force),
+                n_sub=np.array(n_sub))

@@ -13,8 +13,9 @@ KN = 1.5e7
 
 @pytest.fixture(scope="module")
 def pressed():
-    runs = {u: press_clumps(update_every=u, cycles=3000, turn=0.0, max_overlap=0.2)
-            for u in (1, 0, 500)}
+    runs = {u: press_clumps(update_every=u, cycles=3000, max_overlap=0.2) for u in (1, 0)}
+    # the paper's interval, pressed at 0.2 R over 30000 cycles (6.7e-6 R per cycle)
+    runs[500] = press_clumps(update_every=500, cycles=30000, max_overlap=0.2, sample_every=10)
     for r in runs.values():
         r["touch"] = r["overlap"] > 0
     return runs
@@ -46,12 +47,14 @@ def test_fig3_update_every_500_cycles_error_bound(pressed):
     r = pressed[500]
     m = r["touch"]
     error = np.abs(r["force"][m] / (KN * r["overlap"][m]) - 1)
-    # measured 0.32 at this pressing speed (0.2 R over 3000 cycles); the unscaled error is 2.6
-    assert error.max() < 0.35
-    assert error.max() < 0.2 * np.abs(pressed[0]["force"][m] / (KN * r["overlap"][m]) - 1).max()
-    # right after an update the grain is back on kN
-    updated = (np.arange(len(m)) + 1) % 500 == 0
-    assert np.all(error[updated[m]] < 0.02)
+    unscaled = np.abs(pressed[0]["force"] / (KN * pressed[0]["overlap"]) - 1)[pressed[0]["touch"]]
+    # measured: largest error 0.138 (just after a new member contact forms), median 0.0025;
+    # without the update the error reaches 3.0
+    assert error.max() < 0.15 and np.median(error) < 0.01
+    assert unscaled.max() > 2.0
+    # right after each update the grain is back on kN (within the 1.4 % of the every-cycle rule)
+    updated = r["cycle"][m] % 500 == 0
+    assert np.all(error[updated] < 0.02)
 
 
 def _free_clump(v, w, a2=3.0):

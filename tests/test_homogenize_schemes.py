@@ -4,7 +4,7 @@ import pytest
 
 from homogenize import (SCHEMES, Quadrature, case_distribution, closed_form, from_contacts,
                         from_distribution, model, synthetic_table)
-from homogenize.schemes import SchemeError, invert, symmetrise
+from homogenize.schemes import SchemeError, invert, symmetrise, to_mandel
 
 R = 1e-3
 KN, KT = 1.5e7, 1.0e7
@@ -80,12 +80,7 @@ def test_energy_and_equilibrium_identities_on_an_ellipse_table():
     np.testing.assert_allclose(invert(invert(kin.C)), symmetrise(kin.C), rtol=1e-10,
                                atol=1e-12 * np.abs(kin.C).max())
     # the static scheme (uniform stress) is softer than the kinematic one (uniform strain)
-    assert np.all(np.linalg.eigvalsh(_mandel(kin.C) - _mandel(sta.C)) > -1e-9 * np.abs(kin.C).max())
-
-
-def _mandel(T):
-    from homogenize.schemes import to_mandel
-    return to_mandel(T)
+    assert np.all(np.linalg.eigvalsh(to_mandel(kin.C) - to_mandel(sta.C)) > -1e-9 * np.abs(kin.C).max())
 
 
 # ---------------------------------------------------------------- quadrature
@@ -169,3 +164,7 @@ def test_bad_inputs_are_refused():
         model(1.0, 1, DENSITY, R, KN, float("nan"), "static")
     with pytest.raises(SchemeError, match="n_theta"):
         Quadrature(2, 64)
+    n, l = np.array([[1.0, 0.0], [-1.0, 0.0]]), np.array([[2 * R, 0.0], [-2 * R, 0.0]])
+    for scheme in SCHEMES:           # collinear contacts: no 2D stiffness
+        with pytest.raises(SchemeError, match="singular"):
+            from_contacts(n, l, KN, KT, 1e-6, scheme, groups=0)

@@ -1,0 +1,1 @@
+"""Benchmarks: LAMMPS peer and packing generation (not part of the installed package)."""

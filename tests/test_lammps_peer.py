@@ -1,0 +1,91 @@
+"""LAMMPS peer of the benchmark: unit conventions and the packing generator.
+
+The LAMMPS tests are skipped when no LAMMPS executable is found (lmp_serial, lmp_mpi,
+lmp on PATH, $LAMMPS_BINARY, or the PyPI wheel's lmp next to this Python).
+"""
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from benchmarks import lammps_peer as lp  # noqa: E402
+from benchmarks.packing import make_packing  # noqa: E402
+
+LMP = lp.find_lammps()
+needs_lammps = pytest.mark.skipif(LMP is None, reason="no LAMMPS binary found")
+
+
+def _two_disk_collision(binary, r1, r2, v_rel, kn=lp.KN, kt=lp.KT, mu=lp.MU, tmp=None):
+    """Head-on collision of two disks; returns (contact duration, v_after/v_before, meff)."""
+    m1, m2 = lp.disk_masses([r1, r2])
+    meff = m1 * m2 / (m1 + m2)
+    t_c = math.pi * math.sqrt(meff / kn)
+    dt = t_c / 400.0
+    gap = 0.02 * (r1 + r2)
+    L = 20.0 * (r1 + r2)
+    x1 = 0.5 * L - 0.5 * (r1 + r2 + gap)
+    x2 = 0.5 * L + 0.5 * (r1 + r2 + gap)
+    # centre of mass at rest
+    v1, v2 = v_rel * m2 / (m1 + m2), -v_rel * m1 / (m1 + m2)
+    pk = dict(pos=np.array([[x1, 0.5 * L], [x2, 0.5 * L]]), radius=np.array([r1, r2]),
+              box=(0.0, L, 0.0, L), vel=np.array([[v1, 0.0], [v2, 0.0]]))
+    steps = int((gap / v_rel + 1.5 * t_c) / dt)
+    lp.write_lammps_data(Path(tmp) / "data.two", pk)
+    text = lp.lammps_input("data.two", pk["box"], dt, steps, kn, kt, mu, warmup=0,
+                           skin=0.1 * r1, thermo_every=1, atom_map=True,
+                           thermo_keys=["step", "v_dx", "v_vrel"], final_dump=None,
+                           extra=['variable dx equal "x[2]-x[1]"',
+                                  'variable vrel equal "vx[1]-vx[2]"'])
+    res = lp.run_input(text, binary=binary, workdir=Path(tmp))
+    rows = np.array(res["parsed"]["runs"][-1]["rows"])
+    step, dx, vr = rows[:, 0], rows[:, 1], rows[:, 2]
+    inside = dx < r1 + r2
+    k0 = np.argmax(inside)                              # first step in contact
+    k1 = len(inside) - 1 - np.argmax(inside[::-1])      # last step in contact
+    assert 0 < k0 < k1 < len(dx) - 1, "collision not complete within the run"
+    s = r1 + r2
+    t_in = (step[k0 - 1] + (dx[k0 - 1] - s) / (dx[k0 - 1] - dx[k0])) * dt
+    t_out = (step[k1] + (dx[k1] - s) / (dx[k1] - dx[k1 + 1])) * dt
+    return t_out - t_in, -vr[-1] / vr[0], t_c
+
+
+@needs_lammps
+@pytest.mark.parametrize("r1,r2", [(1.0e-3, 1.0e-3), (0.8e-3, 1.2e-3)])
+def test_two_disk_contact_duration(tmp_path, r1, r2):
+    """kN is a spring constant in N/m and the 2D disk masses are right:
+    contact duration = pi*sqrt(m_eff/kN) within 1 %, elastic rebound (no damping)."""
+    dur, e, t_c = _two_disk_collision(LMP, r1, r2, 0.1, tmp=tmp_path)
+    assert abs(dur / t_c - 1.0) < 0.01, (dur, t_c)
+    assert abs(e - 1.0) < 1e-3, e
+
+
+@needs_lammps
+def test_small_disk_run(tmp_path):
+    """The benchmark scene runs and reports timings, stress and energy."""
+    pk = make_packing(300, 1, cache=False)
+    res = lp.run_lammps(pk, 200, warmup=20, binary=LMP)
+    assert res["disk_steps_per_s"] > 0 and res["wall_s"] > 0
+    assert res["mean_stress"] > 0  # compressed packing
+    assert res["kinetic_energy"] > 0
+    assert res["pos"].shape == (300, 2)
+    xmin, xmax, ymin, ymax = pk["box"]
+    assert np.all((res["pos"][:, 0] > xmin) & (res["pos"][:, 0] < xmax))
+
+
+def test_packing_phi_and_coordination():
+    pk = make_packing(2000, 0, phi=0.84)
+    xmin, xmax, ymin, ymax = pk["box"]
+    phi = np.pi * np.sum(pk["radius"] ** 2) / ((xmax - xmin) * (ymax - ymin))
+    assert abs(phi / 0.84 - 1.0) < 0.01
+    assert abs((xmax - xmin) / (ymax - ymin) - 2.0) < 1e-9
+    assert pk["coordination"] > 3.0
+    assert pk["mean_overlap_ratio"] < 1e-2
+    r = pk["radius"]
+    assert np.allclose(np.sort(np.unique(np.round(r / 1e-3, 6))), [0.8, 1.0, 1.2])
+    assert abs(np.mean(np.isclose(r, 0.8e-3)) - 0.40) < 1e-3
+    assert np.all((pk["pos"][:, 0] > xmin) & (pk["pos"][:, 0] < xmax))
+    assert np.allclose(np.linalg.norm(pk["vel"], axis=1), 1e-3)
