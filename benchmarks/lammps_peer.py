@@ -2,8 +2,8 @@
 
 Scene: a dense frictional disk packing (``benchmarks.packing.make_packing``) in a
 rectangular box with 4 fixed frictional walls, linear spring-slider contacts
-(LAMMPS ``pair_style gran/hooke/history`` and ``fix wall/gran hooke/history``,
-no damping: gamma_n = gamma_t = 0), no gravity, 2D (thickness t = 1 m, so a disk of
+(LAMMPS ``pair_style gran/hooke/history`` and ``fix wall/gran granular hooke ...
+tangential linear_history ...`` = the same law for the walls, see ``wall_model``; no damping: gamma_n = gamma_t = 0), no gravity, 2D (thickness t = 1 m, so a disk of
 radius r has mass density*pi*r^2*t and moment of inertia m r^2 / 2), time step
 dt = 0.1*sqrt(m_min/kN).
 
@@ -179,6 +179,20 @@ def write_lammps_data(path, packing: dict, density: float = DENSITY,
     Path(path).write_text("\n".join(lines) + "\n")
 
 
+def wall_model(kn: float = KN, kt: float = KT, mu: float = MU) -> str:
+    """Wall-disk contact law, same as the disk-disk one (Hooke normal spring, linear
+    history tangential spring, Coulomb cap, no damping).
+
+    Written with the ``granular`` wall model syntax, which both tested builds accept and
+    which gives contact duration pi*sqrt(m/kN) against a wall on both. The classic
+    ``fix wall/gran hooke/history Kn Kt 0 0 mu 0`` is equivalent on 29Sep2021, but on
+    22Jul2025 (PyPI wheel) it gives NaN forces with gamma_n = 0 (checked: a single disk
+    hitting a wall).
+    """
+    return (f"wall/gran granular hooke {_f(kn)} 0.0 tangential linear_history {_f(kt)} 0.0 "
+            f"{_f(mu)} damping velocity")
+
+
 def lammps_input(data_file: str, box, dt: float, steps: int, kn: float = KN,
                  kt: float = KT, mu: float = MU, *, warmup: int = 100, skin: float = 2e-4,
                  walls: bool = True, rigid: bool = False, thermo_every: int | None = None,
@@ -197,7 +211,7 @@ def lammps_input(data_file: str, box, dt: float, steps: int, kn: float = KN,
     """
     xmin, xmax, ymin, ymax = box
     L = ["units si", "dimension 2", "boundary f f p", "atom_style sphere"]
-    if atom_map:
+    if atom_map or rigid:  # rigid/small needs an atom map
         L.append("atom_modify map array")
     L += ["comm_modify vel yes", "processors * * 1"]
     if rigid:
@@ -217,15 +231,13 @@ def lammps_input(data_file: str, box, dt: float, steps: int, kn: float = KN,
     else:
         L.append("fix integ all nve/sphere disc")
     if walls:
-        L += [f"fix wx all wall/gran hooke/history {_f(kn)} {_f(kt)} 0.0 0.0 {_f(mu)} 0 "
-              f"xplane {_f(xmin)} {_f(xmax)}",
-              f"fix wy all wall/gran hooke/history {_f(kn)} {_f(kt)} 0.0 0.0 {_f(mu)} 0 "
-              f"yplane {_f(ymin)} {_f(ymax)}"]
+        L += [f"fix wx all {wall_model(kn, kt, mu)} xplane {_f(xmin)} {_f(xmax)}",
+              f"fix wy all {wall_model(kn, kt, mu)} yplane {_f(ymin)} {_f(ymax)}"]
     L.append("fix e2d all enforce2d")
     L += list(extra or [])
     if thermo_keys is None:
         L.append("compute ppair all pressure NULL pair")
-        keys = ["step", "ke", "c_ppair[1]", "c_ppair[2]", "c_ppair[4]"]
+        keys = ["step"] + ([] if rigid else ["ke"]) + ["c_ppair[1]", "c_ppair[2]", "c_ppair[4]"]
         if rigid:
             L += ["compute pvir all pressure NULL virial",
                   "compute kerig all ke/rigid integ",
@@ -428,13 +440,35 @@ def clump_packing(n_grains: int = 2000, seed: int = 0, a2: float = 1.56, templat
                   cache_dir=None) -> dict:
     """Clumps placed as in the paper's protocol step 3: a jammed packing of disks of
     radius a*R_i (make_packing), each disk replaced by the clump of equivalent radius R_i
-    (inscribed ellipse A = a R_i) with a random orientation. Returns the member disks
-    (pos, radius, mol, vel: the grain velocity), box, grain centres and masses."""
+    (inscribed ellipse A = a R_i) with a random orientation, all clumps shrunk by the
+    same factor ``shrink`` (about 0.98) so that nothing overlaps at the start. This is a
+    loose assembly (solid fraction about phi/a2), i.e. the paper's step 3 state before
+    re-confinement, with few contacts. Returns the member disks (pos, radius, mol,
+    vel: the grain velocity), box, grain centres, grain radii, angles, shrink."""
     from benchmarks.packing import make_packing
 
     a = math.sqrt(a2)
     base = make_packing(n_grains, seed, phi, aspect, cache_dir=cache_dir, v0=v0)
-    Rg = np.asarray(base["radius"]) / a  # equivalent radius of each grain
+    # the packing of disks of radius a*R_i is the R_i packing scaled by a (same seed)
+    Rg = np.asarray(base["radius"], float)  # equivalent radius of each grain
+    # shrink every clump so that no member overlaps a member of another grain or a
+    # wall at the start (the inscribed clumps touch their disks at the tips, and the
+    # disks overlap by up to ~2 %): without it the released overlap energy sends the
+    # few tip-contacting grains off at m/s speeds.
+    from benchmarks.packing import _candidate_pairs
+    p0 = np.asarray(base["pos"], float) - [base["box"][0], base["box"][2]]
+    pr = _candidate_pairs(p0, Rg, 0.0)
+    worst = 0.0
+    if len(pr):
+        d = np.linalg.norm(p0[pr[:, 1]] - p0[pr[:, 0]], axis=1)
+        worst = max(worst, float(np.max((Rg[pr[:, 0]] + Rg[pr[:, 1]]) / d)) - 1.0)
+    W0, H0 = base["box"][1] - base["box"][0], base["box"][3] - base["box"][2]
+    for q, L in ((p0[:, 0], W0), (p0[:, 1], H0)):
+        worst = max(worst, float(np.max(Rg / np.minimum(q, L - q))) - 1.0)
+    shrink = 1.0 / (1.0 + worst) * (1.0 - 1e-6)
+    Rg = Rg * shrink
+    base = dict(base, pos=np.asarray(base["pos"]) * a,
+                box=tuple(a * np.asarray(base["box"], float)))
     off, rad = template if template is not None else placeholder_clump_template(a2)
     off = np.asarray(off, float)
     rad = np.asarray(rad, float)
@@ -450,6 +484,7 @@ def clump_packing(n_grains: int = 2000, seed: int = 0, a2: float = 1.56, templat
     return dict(pos=pos.reshape(-1, 2), radius=radius.reshape(-1), vel=vel.reshape(-1, 2),
                 mol=np.repeat(np.arange(1, n_grains + 1), m), box=base["box"],
                 grain_pos=np.asarray(base["pos"]), grain_radius=Rg, grain_angle=th,
+                shrink=shrink,
                 n_grains=n_grains, n_members=m, a2=a2)
 
 

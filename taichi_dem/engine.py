@@ -111,7 +111,9 @@ class Engine:
 
         rmax = float(assembly.disk_radius.max())
         self.skin = numerics.skin * float(assembly.disk_radius.min())
-        cell = 2 * rmax + self.skin
+        # cells at least 2 r_max + skin wide, and no more than about 4 per disk (sparse scenes)
+        area = 1.5625 * (box[1] - box[0]) * (box[3] - box[2])
+        cell = max(2 * rmax + self.skin, math.sqrt(area / (4 * nd + 64)))
         self._grid_cells = (int(1.25 * (box[1] - box[0]) / cell) + 4,
                             int(1.25 * (box[3] - box[2]) / cell) + 4)
         self._cell_size = cell
