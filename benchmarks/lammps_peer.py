@@ -54,13 +54,16 @@ def _f(x) -> str:
 def find_lammps(binary: str | None = None) -> str | None:
     """Path of a LAMMPS executable: ``binary``, $LAMMPS_BINARY, lmp_serial/lmp_mpi/lmp
     on PATH, or the ``lmp`` of the PyPI wheel next to this Python. None if none."""
-    cands = [binary, os.environ.get("LAMMPS_BINARY")]
-    for c in cands:
-        if c:
-            p = shutil.which(c) or (c if os.path.exists(c) else None)
-            if p:
-                return p
-            raise FileNotFoundError(f"LAMMPS binary {c!r} not found")
+    if binary:
+        p = shutil.which(binary) or (binary if os.path.exists(binary) else None)
+        if p:
+            return p
+        raise FileNotFoundError(f"LAMMPS binary {binary!r} not found")
+    env = os.environ.get("LAMMPS_BINARY")
+    if env:
+        p = shutil.which(env) or (env if os.path.exists(env) else None)
+        if p:
+            return p
     for name in ("lmp_serial", "lmp_mpi", "lmp"):
         p = shutil.which(name)
         if p:
@@ -393,14 +396,10 @@ def run_lammps(packing: dict, steps: int, dt: float | None = None, kn: float = K
             shutil.rmtree(wd, ignore_errors=True)
     m = disk_masses(r, density, thickness)
     ke = 0.5 * np.sum(m * np.einsum("ij,ij->i", vel, vel)) + 0.5 * np.sum(0.5 * m * r ** 2 * om ** 2)
-    xmin, xmax, ymin, ymax = packing["box"]
-    # LAMMPS divides by its box area; the box is the wall box, so this is 1 unless changed
-    scale = 1.0
-    sxx, syy, sxy = (row["c_ppair[1]"] * scale, row["c_ppair[2]"] * scale,
-                     row["c_ppair[4]"] * scale)
-    sxx /= thickness
-    syy /= thickness
-    sxy /= thickness
+    # LAMMPS's 2D pressure = virial / (xprd*yprd); its box is the wall box, so dividing
+    # by the thickness gives the contact stress (1/V) sum f_i l_j with V = W*H*t
+    sxx, syy, sxy = (row["c_ppair[1]"] / thickness, row["c_ppair[2]"] / thickness,
+                     row["c_ppair[4]"] / thickness)
     wall = run["loop_s"]
     return dict(
         wall_s=wall, steps_per_s=steps / wall, disk_steps_per_s=n * steps / wall,

@@ -95,7 +95,10 @@ class Engine:
         self.wall_stiffness = ti.field(real, 4)  # sum of normal stiffness of its contacts, N/m
         self.wall_shear = ti.field(real, (nd, 4))
         if self.with_scale:
-            self.wall_scale = ti.field(real, (nd, 4))
+            self.wall_scale = ti.field(real, (nd, 4))   # kN_disk / kN_wall (Eq. 1)
+            self.wall_scale.fill(1.0)
+            self.wall_group_sum = ti.field(real, (nb, 4))
+            self.wall_group_max = ti.field(real, (nb, 4))
         # parameters read by kernels (0-D fields, so changing them compiles nothing)
         self.params = ti.field(real, 12)
         self.moved = ti.field(ti.i32, ())
@@ -175,9 +178,9 @@ class Engine:
         self.wall_servo[wall] = 1
         self.wall_target[wall] = stress
 
-    def _new_pairs(self, capacity):
+    def _new_pairs(self, capacity, group_capacity=16):
         return PairList(self.nd, capacity, self.real, self._cell_size, self._grid_cells,
-                        self.with_scale, self.clumped)
+                        self.with_scale, self.clumped, self.nb, group_capacity)
 
     # ------------------------------------------------------------- neighbours
     @ti.func
@@ -209,12 +212,17 @@ class Engine:
                             self.wall_pos[BOTTOM] - self._cell_size])
         pos, body = self._disk_pos_field(), self._body_field()
         while True:
-            self.pairs.build(pos, self.radius, body, origin, self.skin)
-            if not self.pairs.overflow[None]:
+            pl = self.pairs
+            pl.build(pos, self.radius, body, origin, self.skin)
+            if self.with_scale and not pl.overflow[None]:
+                pl.build_groups(self.body, self.body_start, self.body_count)
+            if not pl.overflow[None]:
                 break
-            needed = self.pairs.most[None]
-            old = self.pairs.state()
-            self.pairs = self._new_pairs(max(needed + 4, 2 * self.pairs.capacity))
+            old = pl.state()
+            capacity = max(pl.most[None] + 4, 2 * pl.capacity) if pl.overflow[None] == 1 \
+                else pl.capacity
+            groups = max(pl.most_groups[None] + 4, pl.group_capacity)
+            self.pairs = self._new_pairs(capacity, groups)
             self.pairs.load(*old)
         self.pairs.commit(pos)
         self.rebuilds += 1
@@ -403,33 +411,35 @@ class Engine:
 
     @ti.kernel
     def _update_stiffness(self, pl: ti.template()):
-        """Paper Eq. 1: member stiffness scale u_max / sum(u) over the grain contact."""
+        """Paper Eq. 1: member stiffness scale u_max / sum(u) over each grain contact
+        (grain-grain and grain-wall)."""
+        for g in pl.group_sum:
+            pl.group_sum[g] = 0.0
+            pl.group_max[g] = 0.0
+        for b, wall in self.wall_group_sum:
+            self.wall_group_sum[b, wall] = 0.0
+            self.wall_group_max[b, wall] = 0.0
         for i in range(self.nd):
-            bi = self.body[i]
-            first, last = self.body_start[bi], self.body_start[bi] + self.body_count[bi]
             for k in range(pl.count[i]):
-                j = pl.partner[i, k]
-                if self._pair_overlap(i, j) > 0:
-                    bj = self.body[j]
-                    total, most = 0.0, 0.0
-                    for i2 in range(first, last):
-                        for k2 in range(pl.count[i2]):
-                            j2 = pl.partner[i2, k2]
-                            if self.body[j2] == bj:
-                                u = self._pair_overlap(i2, j2)
-                                if u > 0:
-                                    total += u
-                                    most = ti.max(most, u)
-                    pl.scale[i, k] = most / total
+                u = self._pair_overlap(i, pl.partner[i, k])
+                if u > 0:
+                    g = pl.group[i, k]
+                    ti.atomic_add(pl.group_sum[g], u)
+                    ti.atomic_max(pl.group_max[g], u)
+            for wall in ti.static(range(4)):
+                u = self.radius[i] - self._wall_gap(self.p[i], wall)
+                if u > 0:
+                    ti.atomic_add(self.wall_group_sum[self.body[i], wall], u)
+                    ti.atomic_max(self.wall_group_max[self.body[i], wall], u)
+        for i in range(self.nd):
+            for k in range(pl.count[i]):
+                if self._pair_overlap(i, pl.partner[i, k]) > 0:
+                    g = pl.group[i, k]
+                    pl.scale[i, k] = pl.group_max[g] / pl.group_sum[g]
             for wall in ti.static(range(4)):
                 if self.radius[i] > self._wall_gap(self.p[i], wall):
-                    total, most = 0.0, 0.0
-                    for i2 in range(first, last):
-                        u = self.radius[i2] - self._wall_gap(self.p[i2], wall)
-                        if u > 0:
-                            total += u
-                            most = ti.max(most, u)
-                    self.wall_scale[i, wall] = most / total
+                    b = self.body[i]
+                    self.wall_scale[i, wall] = self.wall_group_max[b, wall] / self.wall_group_sum[b, wall]
 
     # ---------------------------------------------------------------- health
     @ti.kernel
@@ -460,3 +470,47 @@ class Engine:
                 f"dt={self.dt_value:.3e} s is too large for the stiffest contact or lightest "
                 f"body (critical {self.dt_critical:.3e} s), or the servo gain / wall speed "
                 f"is too high. Lower numerics.safety or numerics.dt.")
+
+    # ------------------------------------------------------------ state copy
+    _STATE_FIELDS = ("x", "v", "f", "angle", "w", "torque", "wall_pos", "wall_vel", "wall_servo",
+                     "wall_target", "wall_force", "wall_stiffness", "wall_shear")
+
+    def get_state(self):
+        """A NumPy copy of everything that evolves: bodies, walls, contact history, clock."""
+        state = {name: getattr(self, name).to_numpy() for name in self._STATE_FIELDS}
+        if self.with_scale:
+            state["wall_scale"] = self.wall_scale.to_numpy()
+        count, partner, shear, scale = self.pairs.state()
+        state.update(pair_count=count, pair_partner=partner, pair_shear=shear,
+                     pair_reference=self.pairs.reference.to_numpy())
+        if scale is not None:
+            state["pair_scale"] = scale
+            state["pair_group"] = self.pairs.group.to_numpy()
+            state["group_capacity"] = np.array(self.pairs.group_capacity)
+        state.update(cycle=np.array(self.cycle), time=np.array(self.time),
+                     mu=np.array(self.material.mu), wall_mu=np.array(self.material.wall_mu),
+                     servo=np.array([self.servo_alpha, self.max_wall_speed]))
+        return state
+
+    def set_state(self, state):
+        """Restore a state from `get_state` (of an engine with the same bodies and disks)."""
+        if state["x"].shape[0] != self.nb or state["wall_shear"].shape[0] != self.nd:
+            raise ValueError("state was taken from an engine with other bodies or disks")
+        for name in self._STATE_FIELDS:
+            getattr(self, name).from_numpy(state[name])
+        if self.with_scale and "wall_scale" in state:
+            self.wall_scale.from_numpy(state["wall_scale"])
+        if self.clumped:
+            self._place_disks()
+        capacity = state["pair_partner"].shape[1]
+        groups = int(state.get("group_capacity", self.pairs.group_capacity))
+        if (capacity, groups) != (self.pairs.capacity, self.pairs.group_capacity):
+            self.pairs = self._new_pairs(capacity, groups)
+        self.pairs.load(state["pair_count"], state["pair_partner"], state["pair_shear"],
+                        state.get("pair_scale"))
+        if self.with_scale:
+            self.pairs.group.from_numpy(state["pair_group"])
+        self.pairs.reference.from_numpy(state["pair_reference"])
+        self.cycle, self.time = int(state["cycle"]), float(state["time"])
+        self.servo_alpha, self.max_wall_speed = (float(v) for v in state["servo"])
+        self.set_friction(mu=float(state["mu"]), wall_mu=float(state["wall_mu"]))

@@ -19,8 +19,10 @@ class PairList:
     cells: (nx, ny) grid capacity; disks outside it are clipped to the border cells.
     """
 
-    def __init__(self, n, capacity, real, cell_size, cells, with_scale, clumped):
+    def __init__(self, n, capacity, real, cell_size, cells, with_scale, clumped,
+                 n_bodies=0, group_capacity=16):
         self.n, self.capacity, self.real = n, capacity, real
+        self.n_bodies, self.group_capacity = n_bodies, group_capacity
         self.cell_size = cell_size
         self.cells = cells
         self.with_scale, self.clumped = with_scale, clumped
@@ -34,6 +36,11 @@ class PairList:
         if with_scale:
             self.scale = ti.field(real, (n, capacity))   # kN_disk / kN_grain
             self.new_scale = ti.field(real, (n, capacity))
+            # grain contact of each pair: body a's partner slot, a * group_capacity + slot
+            self.group = ti.field(ti.i32, (n, capacity))
+            self.group_partner = ti.field(ti.i32, (n_bodies, group_capacity))
+            self.group_sum = ti.field(real, n_bodies * group_capacity)
+            self.group_max = ti.field(real, n_bodies * group_capacity)
         self.cell_count = ti.field(ti.i32, ncell)
         self.cell_start = ti.field(ti.i32, ncell)
         self.cell_fill = ti.field(ti.i32, ncell)
@@ -42,6 +49,7 @@ class PairList:
         self.reference = ti.Vector.field(2, real, n)     # positions at the last rebuild
         self.overflow = ti.field(ti.i32, ())
         self.most = ti.field(ti.i32, ())                  # largest partner count seen
+        self.most_groups = ti.field(ti.i32, ())           # largest partner body count seen
         self._init_scale()
 
     @ti.kernel
@@ -125,6 +133,29 @@ class PairList:
                         self.new_shear[i, a] = self.shear[i, b]
                         if ti.static(self.with_scale):
                             self.new_scale[i, a] = self.scale[i, b]
+
+    @ti.kernel
+    def build_groups(self, body: ti.template(), body_start: ti.template(),
+                     body_count: ti.template()):
+        """Give every new pair the index of its grain contact (body pair) for Eq. 1."""
+        for b in range(self.n_bodies):
+            m = 0
+            for i in range(body_start[b], body_start[b] + body_count[b]):
+                for a in range(self.new_count[i]):
+                    other = body[self.new_partner[i, a]]
+                    slot = -1
+                    for s in range(ti.min(m, self.group_capacity)):
+                        if self.group_partner[b, s] == other:
+                            slot = s
+                    if slot < 0:
+                        slot = m
+                        if m < self.group_capacity:
+                            self.group_partner[b, m] = other
+                        else:
+                            self.overflow[None] = 2
+                        m += 1
+                    self.group[i, a] = b * self.group_capacity + ti.min(slot, self.group_capacity - 1)
+            ti.atomic_max(self.most_groups[None], m)
 
     @ti.kernel
     def commit(self, pos: ti.template()):

@@ -92,7 +92,8 @@ class Numerics:
     safety: float = _spec(0.2, 0, 1.0, open_lo=True, doc="time step fraction of sqrt(m_min/k_max)")
     damping: float = _spec(0.7, 0, 0.99, doc="local non-viscous damping coefficient")
     skin: float = _spec(0.3, 0, 5.0, open_lo=True, doc="Verlet skin, fraction of the smallest member radius")
-    update_every: int = _spec(500, 0, 10_000_000, kind=int, doc="cycles between grain stiffness updates (0: off)")
+    update_every: int = _spec(1, 0, 10_000_000, kind=int,
+                              doc="cycles between grain stiffness updates, Eq. 1 (0: off; paper: 500)")
     precision: str = _spec("float64", kind=str, choices=PRECISIONS, doc="float64 or float32")
     arch: str = _spec("cpu", kind=str, choices=ARCHES, doc="Taichi arch")
     threads: int = _spec(None, 1, 4096, kind=int, doc="CPU threads (None: all)")
@@ -115,7 +116,10 @@ class Protocol:
     small_strain: float = _spec(0.01, 1e-5, 0.1, doc="axial strain of the modulus tests")
     full_strain: float = _spec(0.12, 0, 0.5, doc="axial strain of the full biaxial test (0: skip)")
     strain_rate: float = _spec(None, 0, open_lo=True, doc="axial strain rate, 1/s (None: from inertial_number)")
-    inertial_number: float = _spec(1e-3, 0, 1.0, open_lo=True, doc="target inertial number of the loading")
+    inertial_number: float = _spec(1e-4, 0, 1.0, open_lo=True,
+                                   doc="inertial number of the modulus tests (sets the strain rate)")
+    full_inertial_number: float = _spec(1e-3, 0, 1.0, open_lo=True,
+                                        doc="inertial number of the full biaxial test")
     seed: int = _spec(0, 0, 2**63 - 1, kind=int, doc="random seed")
 
 

@@ -89,3 +89,37 @@ def test_packing_phi_and_coordination():
     assert abs(np.mean(np.isclose(r, 0.8e-3)) - 0.40) < 1e-3
     assert np.all((pk["pos"][:, 0] > xmin) & (pk["pos"][:, 0] < xmax))
     assert np.allclose(np.linalg.norm(pk["vel"], axis=1), 1e-3)
+
+
+@needs_lammps
+def test_wall_contact_duration(tmp_path):
+    """Disk against a wall (``lammps_peer.wall_model``): duration pi*sqrt(m/kN)."""
+    r = 1.0e-3
+    m = lp.disk_masses(r)
+    t_c = math.pi * math.sqrt(m / lp.KN)
+    dt = t_c / 400.0
+    v = 0.1
+    gap = 0.02 * r
+    pk = dict(pos=np.array([[r + gap, 0.02]]), radius=np.array([r]),
+              box=(0.0, 0.04, 0.0, 0.04), vel=np.array([[-v, 0.0]]))
+    lp.write_lammps_data(tmp_path / "data.w", pk)
+    steps = int((gap / v + 1.5 * t_c) / dt)
+    text = lp.lammps_input("data.w", pk["box"], dt, steps, warmup=0, skin=0.1 * r,
+                           thermo_every=1, atom_map=True, final_dump=None,
+                           thermo_keys=["step", "v_x1", "v_vx1"],
+                           extra=['variable x1 equal "x[1]"', 'variable vx1 equal "vx[1]"'])
+    res = lp.run_input(text, binary=LMP, workdir=tmp_path)
+    rows = np.array(res["parsed"]["runs"][-1]["rows"])
+    inside = rows[:, 1] < r
+    assert abs(inside.sum() * dt / t_c - 1.0) < 0.01
+    assert abs(rows[-1, 2] / v - 1.0) < 1e-3  # elastic rebound
+
+
+@needs_lammps
+def test_small_clump_run():
+    """fix rigid/small clumps run; energy stays at the initial (contact-free) value."""
+    res = lp.run_lammps_clumps(200, binary=LMP, n_grains=100, seed=5, warmup=20)
+    assert res["n_disks"] == 100 * 20
+    assert res["body_steps_per_s"] > 0
+    m = lp.DENSITY * math.pi * 1e-6  # order of a grain mass
+    assert res["kinetic_energy"] < 100 * 0.5 * m * 1e-6  # no blow-up

@@ -1,0 +1,312 @@
+"""The paper's protocol (REFERENCE section 3): sample preparation and biaxial tests.
+
+    scene = Scene.from_dict({"grains": {"n": 300, "a2": 2.25, "case": 2}})
+    sample = prepare_sample(scene)                       # phases 1-4
+    e2 = strain_test(sample, axis="y", strain=0.01)      # vertical loading: E2
+    e1 = strain_test(sample, axis="x", strain=0.01)      # horizontal loading: E1
+    print(e2.modulus, e1.modulus, sample.porosity)
+
+Each strain test starts from the saved equilibrium state of the sample. Strains are
+compression positive; the volumetric strain is positive in contraction. `run_biaxial`
+does all of it and writes the outputs of REFERENCE section 5.
+"""
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import generate, measure, protocol
+from .assembly import Assembly
+from .clump_shape import make_clump, default_disks
+from .engine import Engine, LEFT, RIGHT, BOTTOM, TOP
+from .generate import SIZE_MIX
+
+
+class Progress:
+    """Prints one status line per phase to stderr at most every `interval` seconds."""
+
+    def __init__(self, enabled=True, interval=2.0, stream=sys.stderr):
+        self.enabled, self.interval, self.stream = enabled, interval, stream
+        self._last = 0.0
+
+    def __call__(self, phase, cycles, **values):
+        now = time.monotonic()
+        if not self.enabled or now - self._last < self.interval:
+            return
+        self._last = now
+        text = " ".join(f"{k}={v:.3g}" for k, v in values.items())
+        print(f"[{phase}] cycle {cycles} {text}", file=self.stream, flush=True)
+
+
+@dataclass
+class Sample:
+    """An equilibrated sample: its engine, the saved equilibrium state and phase timings."""
+    scene: object
+    engine: Engine
+    equilibrium: dict
+    timings: dict = field(default_factory=dict)
+    cycles: dict = field(default_factory=dict)
+    states: dict = field(default_factory=dict)   # phase -> body state arrays
+
+    @property
+    def porosity(self):
+        return measure.porosity(self.engine)
+
+    def restore(self):
+        """Put the engine back in the equilibrium state."""
+        self.engine.set_state(self.equilibrium)
+
+
+@dataclass
+class StrainTest:
+    """A strain-controlled test: curve columns (dict of arrays) and derived values."""
+    axis: str
+    curve: dict
+    strain_rate: float
+    inertial_number: float
+    wall_time_s: float
+
+    @property
+    def modulus(self):
+        """Secant modulus (Pa) from the start to the end of the test (axial stress / strain)."""
+        c = self.curve
+        return float((c["sigma_axial"][-1] - c["sigma_axial"][0]) / c["axial_strain"][-1])
+
+    @property
+    def poisson(self):
+        c = self.curve
+        return float(-c["lateral_strain"][-1] / c["axial_strain"][-1])
+
+    @property
+    def peak_friction_angle(self):
+        """Peak mobilised friction angle (deg): sin(phi) = max (s1 - s3) / (s1 + s3)."""
+        c = self.curve
+        ratio = (c["sigma_axial"] - c["sigma_lateral"]) / (c["sigma_axial"] + c["sigma_lateral"])
+        return float(np.degrees(np.arcsin(np.clip(ratio.max(), -1, 1))))
+
+
+def body_state(e):
+    """Arrays describing bodies and member disks now (for the phase state files)."""
+    return dict(x=e.x.to_numpy(), angle=e.angle.to_numpy(), v=e.v.to_numpy(), w=e.w.to_numpy(),
+                disk_xy=measure.disk_positions(e), disk_r=e.radius.to_numpy(),
+                disk_body=measure.disk_bodies(e), box=np.array(measure.box(e)))
+
+
+def clump_templates(scene):
+    """One ClumpShape per size class of the mix (radius f R), or None for disks."""
+    g = scene.grains
+    if g.shape == "disk":
+        return None
+    n = g.clump_disks if g.clump_disks is not None else default_disks(g.a2)
+    return [make_clump(g.a2, n, f * g.radius) for f, _ in SIZE_MIX]
+
+
+def _orientations(case, n, rng):
+    if case == 1:
+        return rng.uniform(0.0, np.pi, n)
+    return np.full(n, 0.0 if case == 2 else np.pi / 2)
+
+
+def _confine(e, scene, phase, progress, tolerance=None):
+    p = scene.protocol
+    speed = p.speed if p.equilibrium == "speed" else None
+
+    def report(cycles, err, value):
+        progress(phase, cycles, stress_error=err, criterion=value)
+
+    return protocol.confine(e, p.confinement, alpha=p.servo_alpha, max_speed=p.max_wall_speed,
+                            tolerance=tolerance or p.stress_tolerance, force_ratio=p.force_ratio,
+                            speed=speed, max_cycles=p.max_cycles, progress=report)
+
+
+def prepare_sample(scene, progress=None):
+    """Phases 1-4: random cloud, frictionless compaction, replacement, confinement."""
+    progress = progress or Progress(enabled=False)
+    g, p, mat = scene.grains, scene.protocol, scene.material
+    rng = np.random.default_rng(p.seed)
+    timings, cycles, states = {}, {}, {}
+    templates = clump_templates(scene)   # validates clump_disks before any long work
+
+    t0 = time.perf_counter()
+    radii = generate.size_mix(g.n, g.radius, rng)
+    a = math.sqrt(g.a2)
+    x, box = generate.random_cloud(a * radii, p.aspect, p.initial_solid_fraction, rng)
+    timings["generation_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    frictionless = _replace(mat, mu=0.0, wall_mu=0.0)
+    disks = Engine(Assembly.disks(x, a * radii, mat.density, mat.thickness), box, frictionless,
+                   scene.numerics)
+    cycles["compaction"] = _confine(disks, scene, "compaction", progress)
+    timings["compaction_s"] = time.perf_counter() - t0
+    states["compacted"] = body_state(disks)
+
+    t0 = time.perf_counter()
+    if templates is None:
+        e = disks
+    else:
+        size_class = np.searchsorted([f * g.radius * 1.0001 for f, _ in SIZE_MIX], radii)
+        angles = _orientations(g.case, g.n, rng)
+        clumps = Assembly.clumps(disks.x.to_numpy().astype(float), angles, templates, size_class,
+                                 mat.density, mat.thickness)
+        e = Engine(clumps, measure.box(disks), frictionless, scene.numerics)
+        del disks
+    timings["replacement_s"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    cycles["confinement"] = _confine(e, scene, "confinement", progress)
+    timings["confinement_s"] = time.perf_counter() - t0
+    e.set_friction(mu=mat.mu, wall_mu=mat.wall_mu)
+    states["equilibrium"] = body_state(e)
+    return Sample(scene=scene, engine=e, equilibrium=e.get_state(), timings=timings,
+                  cycles=cycles, states=states)
+
+
+def _replace(material, **changes):
+    from dataclasses import replace
+    return replace(material, **changes)
+
+
+def loading_rate(scene, inertial_number=None):
+    """Axial strain rate (1/s): the scene's, or the one giving the inertial number
+    I = rate * d * sqrt(density / confinement), d the mean equivalent diameter."""
+    p, g = scene.protocol, scene.grains
+    if p.strain_rate is not None:
+        return p.strain_rate
+    d = 2 * g.radius * sum(f * w for f, w in SIZE_MIX)
+    inertial_number = inertial_number or p.inertial_number
+    return inertial_number / (d * math.sqrt(scene.material.density / p.confinement))
+
+
+def strain_test(sample, axis="y", strain=None, rate=None, record_every=None, progress=None):
+    """Strain-controlled loading along `axis` ('y': vertical, E2; 'x': horizontal, E1) from
+    the sample's equilibrium state, the other pair of walls servo-held at the confinement."""
+    progress = progress or Progress(enabled=False)
+    scene, e = sample.scene, sample.engine
+    p = scene.protocol
+    strain = p.small_strain if strain is None else strain
+    rate = loading_rate(scene) if rate is None else rate
+    sample.restore()
+    axial = (BOTTOM, TOP) if axis == "y" else (LEFT, RIGHT)
+    lateral = (LEFT, RIGHT) if axis == "y" else (BOTTOM, TOP)
+    for wall in lateral:
+        e.set_wall_servo(wall, p.confinement, alpha=p.servo_alpha, max_speed=p.max_wall_speed)
+    x0, x1, y0, y1 = measure.box(e)
+    length0 = (y1 - y0) if axis == "y" else (x1 - x0)
+    width0 = (x1 - x0) if axis == "y" else (y1 - y0)
+    e.set_wall_velocity(axial[0], +0.5 * rate * length0)
+    e.set_wall_velocity(axial[1], -0.5 * rate * length0)
+    total = int(math.ceil(strain / (rate * e.dt)))
+    record_every = record_every or max(1, total // 200)
+    rows = []
+    names = ("left", "right", "bottom", "top")
+    t0 = time.perf_counter()
+
+    def record():
+        x0, x1, y0, y1 = measure.box(e)
+        s = measure.wall_stress(e)
+        length = (y1 - y0) if axis == "y" else (x1 - x0)
+        width = (x1 - x0) if axis == "y" else (y1 - y0)
+        sa = 0.5 * (s[names[axial[0]]] + s[names[axial[1]]])
+        sl = 0.5 * (s[names[lateral[0]]] + s[names[lateral[1]]])
+        ea, el = (length0 - length) / length0, (width0 - width) / width0
+        rows.append((e.cycle, ea, el, ea + el, sa, sl, sa - sl))
+
+    record()
+    done = 0
+    while done < total:
+        n = min(record_every, total - done)
+        e.step(n)
+        done += n
+        record()
+        progress(f"{axis}-loading", done, axial_strain=rows[-1][1], q=rows[-1][6])
+    keys = ("cycle", "axial_strain", "lateral_strain", "volumetric_strain", "sigma_axial",
+            "sigma_lateral", "q")
+    curve = {k: np.array(col) for k, col in zip(keys, zip(*rows))}
+    d = 2 * scene.grains.radius * sum(f * w for f, w in SIZE_MIX)
+    inertial = rate * d * math.sqrt(scene.material.density / p.confinement)
+    for wall in axial:
+        e.set_wall_velocity(wall, 0.0)
+    return StrainTest(axis=axis, curve=curve, strain_rate=rate, inertial_number=inertial,
+                      wall_time_s=time.perf_counter() - t0)
+
+
+def _snapshot(path, e, table, title):
+    """Picture of the grains coloured by orientation with force chains (offscreen)."""
+    from viz.render import render_snapshot
+    state = body_state(e)
+    x = state["x"]
+    contacts = dict(centre_a=x[table["a"]], centre_b=x[table["b"]], fn=table["fn"])
+    render_snapshot(path, box=tuple(state["box"]), disk_xy=state["disk_xy"],
+                    disk_r=state["disk_r"], disk_grain=state["disk_body"],
+                    orientation=state["angle"], contacts=contacts, title=title,
+                    size=(1600, 800))
+
+
+def run_biaxial(scene, out, progress=None, pictures=True):
+    """Steps 1-6 of REFERENCE section 3 for one sample; writes the outputs into `out`.
+
+    Returns the summary dict (also written as out/summary.json).
+    """
+    from pathlib import Path
+    from . import export
+    from .outputs import write_csv, write_json, write_npz
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    progress = progress or Progress()
+    start = time.perf_counter()
+    sample = prepare_sample(scene, progress)
+    e = sample.engine
+    timings = dict(sample.timings)
+
+    table, described = export.write_contact_table(out / "contacts.csv", e, scene)
+    walls = measure.wall_stress(e)
+    for phase, arrays in sample.states.items():
+        write_npz(out / "states" / f"{phase}.npz", **arrays)
+
+    tests = {}
+    for name, axis in (("E2", "y"), ("E1", "x")):
+        result = strain_test(sample, axis, progress=progress)
+        tests[name] = result
+        timings[f"{name}_test_s"] = result.wall_time_s
+        write_csv(out / f"{name.lower()}_test.csv", result.curve, integer=("cycle",))
+    full = None
+    if scene.protocol.full_strain > 0:
+        rate = loading_rate(scene, scene.protocol.full_inertial_number)
+        full = strain_test(sample, "y", strain=scene.protocol.full_strain, rate=rate,
+                           progress=progress)
+        timings["full_test_s"] = full.wall_time_s
+        write_csv(out / "stress_strain.csv", full.curve, integer=("cycle",))
+        write_npz(out / "states" / "final.npz", **body_state(e))
+
+    if pictures:
+        t0 = time.perf_counter()
+        sample.restore()
+        g = scene.grains
+        _snapshot(out / "snapshot.png", e, table,
+                  f"a2 = {g.a2}, case {g.case}: {e.nb} grains, porosity {measure.porosity(e):.3f}")
+        from viz.plots import plot_stress_strain
+        curve = (full or tests["E2"]).curve
+        plot_stress_strain(curve["axial_strain"], curve["q"], curve["volumetric_strain"],
+                           path=out / "stress_strain.png")
+        timings["pictures_s"] = time.perf_counter() - t0
+
+    g, n = scene.grains, scene.numerics
+    summary = dict(
+        a2=g.a2, case=g.case, shape=g.shape, n_grains=e.nb, n_disks=e.nd, seed=scene.protocol.seed,
+        porosity=described["porosity"], coordination=described["coordination"],
+        n_contacts=described["n_contacts"], volume=described["volume"],
+        E1=tests["E1"].modulus, E2=tests["E2"].modulus,
+        nu12=tests["E1"].poisson, nu21=tests["E2"].poisson,
+        stress_contacts=described["stress"], stress_walls=[[walls["xx"], 0.0], [0.0, walls["yy"]]],
+        fabric=export.fabric(table, e.nb, described["volume"]),
+        peak_friction_angle_deg=full.peak_friction_angle if full else None,
+        inertial_number=tests["E2"].inertial_number, strain_rate=tests["E2"].strain_rate,
+        dt=e.dt, dt_critical=e.dt_critical, cycles=sample.cycles,
+        precision=n.precision, arch=n.arch, update_every=n.update_every,
+        timings=timings, wall_time_s=time.perf_counter() - start, scene=scene.to_dict())
+    write_json(out / "summary.json", summary)
+    return summary

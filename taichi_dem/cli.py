@@ -1,0 +1,75 @@
+"""Command line: `python -m taichi_dem biaxial ...` (REFERENCE section 5).
+
+A thin layer over `Scene` and `biaxial.run_biaxial`: options map onto scene keys, and the
+scene is validated before any work starts.
+"""
+import argparse
+import json
+import sys
+
+from .scene import Scene, SceneError
+
+# option -> (section, key, type)
+_OPTIONS = {
+    "a2": ("grains", "a2", float),
+    "case": ("grains", "case", int),
+    "grains": ("grains", "n", int),
+    "shape": ("grains", "shape", str),
+    "clump_disks": ("grains", "clump_disks", int),
+    "radius": ("grains", "radius", float),
+    "seed": ("protocol", "seed", int),
+    "strain": ("protocol", "small_strain", float),
+    "full_strain": ("protocol", "full_strain", float),
+    "rate": ("protocol", "strain_rate", float),
+    "inertial_number": ("protocol", "inertial_number", float),
+    "equilibrium": ("protocol", "equilibrium", str),
+    "update_every": ("numerics", "update_every", int),
+    "safety": ("numerics", "safety", float),
+    "damping": ("numerics", "damping", float),
+    "precision": ("numerics", "precision", str),
+    "arch": ("numerics", "arch", str),
+    "threads": ("numerics", "threads", int),
+}
+
+
+def _parser():
+    parser = argparse.ArgumentParser(prog="python -m taichi_dem",
+                                     description="2D DEM of elliptical grains (clumps of disks)")
+    sub = parser.add_subparsers(dest="command", required=True)
+    b = sub.add_parser("biaxial", help="prepare one sample and run its biaxial tests")
+    b.add_argument("--scene", help="TOML scene file; options given here override it")
+    b.add_argument("--out", required=True, help="output folder")
+    b.add_argument("--quiet", action="store_true", help="no progress lines")
+    b.add_argument("--no-pictures", action="store_true", help="skip the PNG outputs")
+    for option, (section, key, kind) in _OPTIONS.items():
+        b.add_argument("--" + option.replace("_", "-"), dest=option, type=kind, default=None,
+                       help=f"scene {section}.{key}")
+    return parser
+
+
+def scene_from_args(args):
+    """The validated Scene of parsed arguments (scene file, then options)."""
+    scene = Scene.from_toml(args.scene) if args.scene else Scene()
+    changes = {}
+    for option, (section, key, _) in _OPTIONS.items():
+        value = getattr(args, option)
+        if value is not None:
+            changes.setdefault(section, {})[key] = value
+    return scene.with_changes(**changes)
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
+    try:
+        scene = scene_from_args(args)
+        from .biaxial import clump_templates
+        clump_templates(scene)          # clump_disks checked before any long work
+    except (SceneError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    from .biaxial import run_biaxial, Progress
+    summary = run_biaxial(scene, args.out, progress=Progress(enabled=not args.quiet),
+                          pictures=not args.no_pictures)
+    keys = ("porosity", "coordination", "E1", "E2", "n_grains", "n_contacts", "wall_time_s")
+    print(json.dumps({k: summary[k] for k in keys}, indent=2))
+    return 0
