@@ -289,10 +289,17 @@ class Engine:
 
     @ti.func
     def _servo_velocity(self, wall, dt):
-        """PFC servo: inward speed G (target - stress), G = alpha L t / (sum k dt), capped."""
+        """PFC servo: inward speed G (target - stress), G = alpha L t / (sum k dt).
+
+        The speed cap is max_wall_speed for the walls of the longer box side and scales
+        with the box extent for the others, so a capped compaction keeps the box shape.
+        """
         area = self._wall_length(wall) * self.params[8]
         error = self.wall_target[wall] - self.wall_force[wall] / area
-        vmax = self.params[10]
+        width = self.wall_pos[RIGHT] - self.wall_pos[LEFT]
+        height = self.wall_pos[TOP] - self.wall_pos[BOTTOM]
+        extent = height if wall >= BOTTOM else width
+        vmax = self.params[10] * extent / ti.max(width, height)
         speed = vmax * self._sign(error)
         if self.wall_stiffness[wall] > 0:
             speed = self.params[9] * area * error / (self.wall_stiffness[wall] * dt)
