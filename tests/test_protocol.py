@@ -1,0 +1,104 @@
+"""The paper's protocol (issue 4) on small samples: tables, stresses, moduli, Eq. 7."""
+import json
+import numpy as np
+import pytest
+
+from taichi_dem import Scene, measure, export
+from taichi_dem.biaxial import prepare_sample, strain_test
+from taichi_dem.engine import LEFT, RIGHT, BOTTOM, TOP
+
+N, A2 = 80, 2.25
+
+
+def small_scene(case, seed=0, **protocol):
+    return Scene.from_dict({"grains": {"n": N, "a2": A2, "case": case},
+                            "protocol": {"seed": seed, "full_strain": 0.0, **protocol}})
+
+
+@pytest.fixture(scope="module")
+def samples():
+    return {case: prepare_sample(small_scene(case)) for case in (1, 2, 3)}
+
+
+def wrap_half(a):
+    return (a + np.pi / 2) % np.pi - np.pi / 2
+
+
+@pytest.mark.parametrize("case", [1, 2, 3])
+def test_contact_table_matches_json_and_angle_ranges(samples, case, tmp_path):
+    s = samples[case]
+    s.restore()
+    table, sample = export.write_contact_table(tmp_path / "contacts.csv", s.engine, s.scene)
+    from homogenize import read_contacts
+    back = read_contacts(tmp_path / "contacts.csv")            # independent reader
+    assert back.n_contacts == sample["n_contacts"] == len(table["a"]) > N
+    saved = json.loads((tmp_path / "contacts.json").read_text())
+    assert saved["n_grains"] == N and saved["case"] == case
+    assert np.all((0 <= table["theta"]) & (table["theta"] < 2 * np.pi))
+    for key in ("theta_a", "theta_b"):
+        assert np.all((-np.pi / 2 <= table[key]) & (table[key] < np.pi / 2))
+    assert np.all(table["a"] < table["b"]) and np.all(table["n_sub"] >= 1)
+    # the table's branch vectors and normals point from a to b (convex grains)
+    assert np.all(table["lx"] * table["nx"] + table["ly"] * table["ny"] > 0)
+
+
+def test_theta_a_follows_eq5_in_case_2_and_is_spread_in_case_1(samples):
+    spread = {}
+    for case in (1, 2):
+        t = export.grain_contacts(samples[case].engine)
+        spread[case] = np.mean(np.abs(wrap_half(t["theta_a"] - (np.pi / 2 - t["theta"]))))
+    # horizontal grains cluster around theta_a = pi/2 - theta (Eq. 5); they turn during the
+    # frictionless confinement (measured mean deviation 0.41 rad at 80 grains)
+    assert spread[2] < 0.6 * spread[1]
+    assert spread[1] > 0.6              # random grains: pi/4 for a uniform spread
+
+
+@pytest.mark.parametrize("case", [1, 2])
+def test_stress_from_contacts_equals_wall_stress(samples, case):
+    s = samples[case]
+    s.restore()
+    e = s.engine
+    walls = measure.wall_stress(e)
+    full = measure.contact_stress(e, include_walls=True)
+    assert full[0, 0] == pytest.approx(walls["xx"], rel=0.02)
+    assert full[1, 1] == pytest.approx(walls["yy"], rel=0.02)
+    # grain contacts alone: (1/V) sum f l balances the wall forces acting on the
+    # centres of the grains that touch the walls (exact at equilibrium)
+    table = export.grain_contacts(e)
+    moment = export.table_stress(table, 1.0)
+    wc = measure.wall_contacts(e)
+    x = e.x.to_numpy()
+    def lever(wall, d):
+        m = wc["wall"] == wall
+        return np.sum(wc["fn"][m] * x[wc["b"][m], d])
+    assert moment[0, 0] == pytest.approx(lever(RIGHT, 0) - lever(LEFT, 0), rel=0.02)
+    assert moment[1, 1] == pytest.approx(lever(TOP, 1) - lever(BOTTOM, 1), rel=0.02)
+    # the sample JSON's stress is the table's
+    described = export.sample_description(e, table, s.scene)
+    assert np.allclose(described["stress"], moment / measure.volume(e), rtol=1e-12)
+
+
+def test_modulus_is_linear_and_quasi_static(samples):
+    s = samples[1]
+    e_1 = strain_test(s, "y", strain=0.01)
+    e_half = strain_test(s, "y", strain=0.005)
+    e_slow = strain_test(s, "y", strain=0.005, rate=0.5 * e_half.strain_rate)
+    assert e_1.inertial_number <= 1e-4 * 1.0001
+    assert e_half.modulus == pytest.approx(e_1.modulus, rel=0.08)      # measured 5 %
+    assert e_slow.modulus == pytest.approx(e_half.modulus, rel=0.03)   # measured 0.1 %
+    assert 0 < e_1.modulus < 1e9
+
+
+def test_eq7_case2_E1_equals_case3_E2_within_seed_scatter():
+    """Paper Eq. 7 in a square box, where case 3 is the mirror image of case 2."""
+    e1_case2, e2_case2, e2_case3 = [], [], []
+    for seed in (0, 1):
+        c2 = prepare_sample(small_scene(2, seed, aspect=1.0))
+        e1_case2.append(strain_test(c2, "x").modulus)
+        e2_case2.append(strain_test(c2, "y").modulus)
+        e2_case3.append(strain_test(prepare_sample(small_scene(3, seed, aspect=1.0)), "y").modulus)
+    e1_case2, e2_case3 = np.array(e1_case2), np.array(e2_case3)
+    scatter = max(np.ptp(e1_case2), np.ptp(e2_case3))
+    assert abs(e1_case2.mean() - e2_case3.mean()) < scatter
+    # and case 2 is stiffer along its grains than across them
+    assert np.all(e1_case2 > np.array(e2_case2))
