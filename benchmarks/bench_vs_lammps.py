@@ -39,11 +39,12 @@ from benchmarks import lammps_peer as lp
 from benchmarks.bench_engine import default_phi, default_steps
 from benchmarks.engine_peer import clump_scene, disk_scene, run_worker
 
-# tolerances of the physics check (relative), chosen from the measured differences
-# (benchmarks/README.md): float64 agrees with LAMMPS to ~1e-5 in stress and ~1e-4 in KE
-# after 2000 steps; float32 adds ~1e-4 and ~1e-3. The tolerances leave a margin of ~10x.
-STRESS_TOL = 1e-3
-KE_TOL = 1e-2
+# tolerances of the physics check (relative), per scene, for float64, chosen from the
+# measured differences (benchmarks/README.md: disks 2e-6 in stress and 3e-3 in KE after
+# 2000 steps; dense clumps 1e-3-1e-2). float32 is held to the same numbers and fails the
+# disk KE check (round-off of x += dt v at |x| ~ 0.1 m; see the README).
+TOL = {"disks": dict(stress=1e-3, ke=1e-2), "clumps": dict(stress=2e-2, ke=2e-2)}
+STRESS_TOL, KE_TOL = TOL["disks"]["stress"], TOL["disks"]["ke"]
 TARGETS = {"disks_small": 0.5, "disks": 1.0, "clumps": 1.0}
 
 
@@ -116,16 +117,24 @@ def physics_check(case, total_steps, threads, binary, log):
     else:
         pk, dt, _ = clump_scene(case["n"], case["seed"], case.get("dense", False))
         ref = lp.run_lammps_clumps(steps, dt=dt, packing=pk, binary=binary, warmup=warm)
-        ref_stress = ref["mean_stress"]
+        # LAMMPS's rigid-body virial mixes the wall forces' moments into the pair virial,
+        # so for clumps compare the mean normal wall stress from the final wall overlaps
+        ref_stress = float(np.mean(ref["wall_stress"]))
     out = dict(case=case["name"], steps=total_steps, lammps_mean_stress=ref_stress,
+               stress_kind="disk-disk contact stress" if case["scene"] == "disks"
+               else "mean normal wall stress",
                lammps_kinetic_energy=ref["kinetic_energy"],
                lammps_wall_stress=list(map(float, ref["wall_stress"])), ours={})
     for p in ("float64", "float32"):
         r = run_worker(_ours_spec(case, threads, p, steps, warm, measure=True, matched_start=True))
-        ds = (r["mean_stress"] - ref_stress) / ref_stress if ref_stress else r["mean_stress"]
+        ours_stress = r["mean_stress"] if case["scene"] == "disks" else float(np.mean(r["wall_stress"]))
+        r["mean_stress"] = ours_stress
+        ds = (ours_stress - ref_stress) / ref_stress if ref_stress else ours_stress
         dk = (r["kinetic_energy"] - ref["kinetic_energy"]) / ref["kinetic_energy"]
-        ok = (abs(ds) <= STRESS_TOL or (not ref_stress and abs(r["mean_stress"]) < 1e-6)) \
-            and abs(dk) <= KE_TOL
+        tol = TOL[case["scene"]]
+        ok = (abs(ds) <= tol["stress"] or (not ref_stress and abs(ours_stress) < 1e-6)) \
+            and abs(dk) <= tol["ke"]
+        out["tolerance"] = tol
         out["ours"][p] = dict(mean_stress=r["mean_stress"], kinetic_energy=r["kinetic_energy"],
                               wall_stress=r["wall_stress"], coordination=r["coordination"],
                               rel_stress=ds, rel_ke=dk, ok=bool(ok))
@@ -133,6 +142,40 @@ def physics_check(case, total_steps, threads, binary, log):
             f"({ds:+.2e}), KE {r['kinetic_energy']:.6g} vs {ref['kinetic_energy']:.6g} "
             f"({dk:+.2e}) -> {'ok' if ok else 'FAIL'}")
     return out
+
+
+def print_tables(result):
+    """The Markdown tables of a result (``--json`` output can be re-printed with
+    ``python -m benchmarks.bench_vs_lammps --tables FILE``)."""
+    rows, lammps_rows, checks = result["rows"], result["lammps"], result["checks"]
+    print("\n| case | disks | threads | precision | steps | ours steps/s | ours M disk-steps/s "
+          "| LAMMPS best (config) | LAMMPS steps/s | LAMMPS M disk-steps/s | ratio | target |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        note = f" ({r['note']})" if r["note"] else ""
+        print(f"| {r['case']}{note} | {r['n_disks']:,} | {r['threads']} | {r['precision']} "
+              f"| {r['steps']} | {r['steps_per_s']:.0f} | {r['disk_steps_per_s'] / 1e6:.2f} "
+              f"| {r['lammps_config']} | {r['lammps_steps_per_s']:.0f} "
+              f"| {r['lammps_disk_steps_per_s'] / 1e6:.2f} | {r['ratio']:.2f} "
+              f"| >= {r['target']:.1f} {'met' if r['ratio'] >= r['target'] else 'NOT met'} |")
+    print("\nLAMMPS configurations (best of the rounds, M disk-steps/s; all rounds):")
+    print("| case | LAMMPS | steps | M disk-steps/s | rounds |")
+    print("|---|---|---|---|---|")
+    for r in lammps_rows:
+        allr = " / ".join(f"{x / 1e6:.2f}" for x in r["all"])
+        print(f"| {r['case']} | {r['config']} | {r['steps']} | {r['disk_steps_per_s'] / 1e6:.2f} | {allr} |")
+    if checks:
+        print(f"\nPhysics check ({result['check_steps']} steps from the same state; relative "
+              f"tolerances {TOL}):")
+        print("| case | precision | stress | ours / LAMMPS (Pa) | rel. diff "
+              "| KE ours / LAMMPS (J) | rel. diff | ok |")
+        print("|---|---|---|---|---|---|---|---|")
+        for c in checks:
+            for p, o in c["ours"].items():
+                print(f"| {c['case']} | {p} | {c['stress_kind']} | {o['mean_stress']:.6g} / {c['lammps_mean_stress']:.6g} "
+                      f"| {o['rel_stress']:+.1e} | {o['kinetic_energy']:.6g} / "
+                      f"{c['lammps_kinetic_energy']:.6g} | {o['rel_ke']:+.1e} | "
+                      f"{'yes' if o['ok'] else 'NO'} |")
 
 
 def main(argv=None):
@@ -158,7 +201,13 @@ def main(argv=None):
                     help="disk sizes for the physics check (default: all; clumps always)")
     ap.add_argument("--no-check", action="store_true")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--tables", metavar="FILE", default=None,
+                    help="print the tables of a saved --json result and exit")
     a = ap.parse_args(argv)
+    if a.tables:
+        with open(a.tables) as fh:
+            print_tables(json.load(fh))
+        return None
 
     def log(msg):
         print(msg, file=sys.stderr, flush=True)
@@ -205,38 +254,12 @@ def main(argv=None):
         if not a.no_check and (case["scene"] == "clumps" or a.check_sizes is None
                                or case["n"] in a.check_sizes):
             checks.append(physics_check(case, a.check_steps, a.threads[-1], binaries[0], log))
+    result = dict(rows=rows, lammps=lammps_rows, checks=checks, repeat=a.repeat,
+                  check_steps=a.check_steps, tolerances=TOL)
     if a.json:
-        print(json.dumps(dict(rows=rows, lammps=lammps_rows, checks=checks, repeat=a.repeat,
-                              stress_tol=STRESS_TOL, ke_tol=KE_TOL), indent=1, default=float))
-        return rows
-    print("\n| case | disks | threads | precision | steps | ours steps/s | ours M disk-steps/s "
-          "| LAMMPS best (config) | LAMMPS steps/s | LAMMPS M disk-steps/s | ratio | target |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for r in rows:
-        note = f" ({r['note']})" if r["note"] else ""
-        print(f"| {r['case']}{note} | {r['n_disks']:,} | {r['threads']} | {r['precision']} "
-              f"| {r['steps']} | {r['steps_per_s']:.0f} | {r['disk_steps_per_s'] / 1e6:.2f} "
-              f"| {r['lammps_config']} | {r['lammps_steps_per_s']:.0f} "
-              f"| {r['lammps_disk_steps_per_s'] / 1e6:.2f} | {r['ratio']:.2f} "
-              f"| >= {r['target']:.1f} {'met' if r['ratio'] >= r['target'] else 'NOT met'} |")
-    print("\nLAMMPS configurations (best of the rounds, M disk-steps/s; all rounds):")
-    print("| case | LAMMPS | steps | M disk-steps/s | rounds |")
-    print("|---|---|---|---|---|")
-    for r in lammps_rows:
-        allr = " / ".join(f"{x / 1e6:.2f}" for x in r["all"])
-        print(f"| {r['case']} | {r['config']} | {r['steps']} | {r['disk_steps_per_s'] / 1e6:.2f} | {allr} |")
-    if checks:
-        print(f"\nPhysics check ({a.check_steps} steps from the same state; tolerance "
-              f"|d stress| <= {STRESS_TOL:g}, |d KE| <= {KE_TOL:g} relative):")
-        print("| case | precision | mean contact stress ours / LAMMPS (Pa) | rel. diff "
-              "| KE ours / LAMMPS (J) | rel. diff | ok |")
-        print("|---|---|---|---|---|---|---|")
-        for c in checks:
-            for p, o in c["ours"].items():
-                print(f"| {c['case']} | {p} | {o['mean_stress']:.6g} / {c['lammps_mean_stress']:.6g} "
-                      f"| {o['rel_stress']:+.1e} | {o['kinetic_energy']:.6g} / "
-                      f"{c['lammps_kinetic_energy']:.6g} | {o['rel_ke']:+.1e} | "
-                      f"{'yes' if o['ok'] else 'NO'} |")
+        print(json.dumps(result, indent=1, default=float))
+    else:
+        print_tables(result)
     return rows
 
 

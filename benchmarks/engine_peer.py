@@ -98,13 +98,25 @@ def material():
                     density=DENSITY, thickness=THICKNESS)
 
 
+def spatial_order(pos, cell, box):
+    """Indices that sort points by grid cell, column-major in a snake (boustrophedon)."""
+    cx = np.floor((pos[:, 0] - box[0]) / cell).astype(np.int64)
+    cy = np.floor((pos[:, 1] - box[2]) / cell).astype(np.int64)
+    cy = np.where(cx % 2 == 1, cy.max() - cy, cy)
+    return np.lexsort((cy, cx))
+
+
 def build_assembly(spec):
     """(Assembly, box, dt, skin_fraction) for a spec's scene."""
     from taichi_dem.assembly import Assembly
     if spec["scene"] == "disks":
         pk, dt, skin = disk_scene(spec["n"], spec.get("seed", 0), spec["phi"])
-        a = Assembly.disks(np.asarray(pk["pos"], float), np.asarray(pk["radius"], float),
-                           DENSITY, THICKNESS, v=np.asarray(pk["vel"], float))
+        pos, rad, vel = (np.asarray(pk[k], float) for k in ("pos", "radius", "vel"))
+        if spec.get("presort"):  # experiment: disks in grid-cell order (what LAMMPS's
+            # atom_modify sort does every 1000 steps); the packing itself is in random order
+            order = spatial_order(pos, 2 * rad.max() + skin, pk["box"])
+            pos, rad, vel = pos[order], rad[order], vel[order]
+        a = Assembly.disks(pos, rad, DENSITY, THICKNESS, v=vel)
         return a, tuple(pk["box"]), dt, skin / float(np.min(pk["radius"]))
     pk, dt, skin = clump_scene(spec["n"], spec.get("seed", 0), spec.get("dense", False))
     off1, rad1 = lammps_clump_template()

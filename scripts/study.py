@@ -647,7 +647,7 @@ def trends(rows):
             "up to about 30 % lower than disks near a2 = 1, looser beyond",
             "shown" if ok else "not shown",
             f"reference (a2 = 1) {ref[0]:.3f}; lowest {above[a_min]:.3f} at a2 = {a_min} "
-            f"({100 * drop:+.1f} % below the reference); rises after it: {'yes' if rises else 'no'}; "
+            f"({100 * drop:.1f} % {'below' if drop >= 0 else 'above'} the reference); rises after it: {'yes' if rises else 'no'}; "
             + ", ".join(f"{a}: {v:.3f}" for a, v in above.items()))
 
     # 3. E peaks near a2 = 1.56

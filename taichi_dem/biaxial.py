@@ -10,6 +10,7 @@ Each strain test starts from the saved equilibrium state of the sample. Strains 
 compression positive; the volumetric strain is positive in contraction. `run_biaxial`
 does all of it and writes the outputs of REFERENCE section 5.
 """
+import json
 import math
 import sys
 import time
@@ -109,7 +110,7 @@ def _orientations(case, n, rng):
     return np.full(n, 0.0 if case == 2 else np.pi / 2)
 
 
-def _confine(e, scene, phase, progress, tolerance=None):
+def _confine(e, scene, phase, progress, start=None, on_chunk=None):
     p = scene.protocol
     speed = p.speed if p.equilibrium == "speed" else None
 
@@ -117,49 +118,94 @@ def _confine(e, scene, phase, progress, tolerance=None):
         progress(phase, cycles, stress_error=err, criterion=value)
 
     return protocol.confine(e, p.confinement, alpha=p.servo_alpha, max_speed=p.max_wall_speed,
-                            tolerance=tolerance or p.stress_tolerance, force_ratio=p.force_ratio,
-                            speed=speed, max_cycles=p.max_cycles, progress=report)
+                            tolerance=p.stress_tolerance, force_ratio=p.force_ratio,
+                            speed=speed, max_cycles=p.max_cycles, progress=report,
+                            start=start, on_chunk=on_chunk)
 
 
-def prepare_sample(scene, progress=None):
-    """Phases 1-4: random cloud, frictionless compaction, replacement, confinement."""
+def _rng_state(rng):
+    return json.loads(json.dumps(rng.bit_generator.state))
+
+
+def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=None):
+    """Phases 1-4: random cloud, frictionless compaction, replacement, confinement.
+
+    checkpoint: a `Checkpoint` saved between chunks when due; resume: a loaded
+    checkpoint of phase 'compaction' or 'confinement' to continue from;
+    on_state(phase, arrays): called with the body state at the end of each phase.
+    """
     progress = progress or Progress(enabled=False)
     g, p, mat = scene.grains, scene.protocol, scene.material
     rng = np.random.default_rng(p.seed)
     timings, cycles, states = {}, {}, {}
     templates = clump_templates(scene)   # validates clump_disks before any long work
-
-    t0 = time.perf_counter()
-    radii = generate.size_mix(g.n, g.radius, rng)
-    a = math.sqrt(g.a2)
-    x, box = generate.random_cloud(a * radii, p.aspect, p.initial_solid_fraction, rng)
-    timings["generation_s"] = time.perf_counter() - t0
-
-    t0 = time.perf_counter()
     frictionless = _replace(mat, mu=0.0, wall_mu=0.0)
-    disks = Engine(Assembly.disks(x, a * radii, mat.density, mat.thickness), box, frictionless,
-                   scene.numerics)
-    cycles["compaction"] = _confine(disks, scene, "compaction", progress)
-    timings["compaction_s"] = time.perf_counter() - t0
-    states["compacted"] = body_state(disks)
+    phase = resume["meta"]["phase"] if resume else None
+    if resume:
+        rng.bit_generator.state = resume["meta"]["rng"]
+        timings.update(resume["meta"]["timings"])
+        cycles.update(resume["meta"]["cycles"])
 
-    t0 = time.perf_counter()
-    if templates is None:
-        e = disks
+    def resumed_engine():
+        e = Engine(resume["assembly"], resume["meta"]["box0"], frictionless, scene.numerics)
+        e.set_state(resume["state"])
+        return e
+
+    def saver(phase, e, box0, t0, extra=None):
+        def save(start):
+            if checkpoint is not None and checkpoint.due():
+                spent = dict(timings)
+                spent[f"{phase}_s"] = spent.get(f"{phase}_s", 0.0) + time.perf_counter() - t0
+                meta = dict(start=start, box0=box0, rng=_rng_state(rng), timings=spent,
+                            cycles=cycles, **(extra or {}))
+                checkpoint.save(phase, e, meta)
+        return save
+
+    def finish(phase, e):
+        states[phase] = body_state(e)
+        if on_state is not None:
+            on_state(phase, states[phase])
+
+    if phase in (None, "compaction"):
+        t0 = time.perf_counter()
+        if phase is None:
+            radii = generate.size_mix(g.n, g.radius, rng)
+            x, box = generate.random_cloud(math.sqrt(g.a2) * radii, p.aspect,
+                                           p.initial_solid_fraction, rng)
+            timings["generation_s"] = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            disks = Engine(Assembly.disks(x, math.sqrt(g.a2) * radii, mat.density,
+                                          mat.thickness), box, frictionless, scene.numerics)
+            start = None
+        else:
+            disks, box, start = resumed_engine(), resume["meta"]["box0"], resume["meta"]["start"]
+            radii = disks.assembly.disk_radius / math.sqrt(g.a2)
+        cycles["compaction"] = _confine(disks, scene, "compaction", progress, start,
+                                        saver("compaction", disks, list(box), t0))
+        timings["compaction_s"] = timings.get("compaction_s", 0.0) + time.perf_counter() - t0
+        finish("compacted", disks)
+
+        t0 = time.perf_counter()
+        if templates is None:
+            e = disks
+        else:
+            size_class = np.searchsorted([f * g.radius * 1.0001 for f, _ in SIZE_MIX], radii)
+            angles = _orientations(g.case, g.n, rng)
+            clumps = Assembly.clumps(disks.x.to_numpy().astype(float), angles, templates,
+                                     size_class, mat.density, mat.thickness)
+            e = Engine(clumps, measure.box(disks), frictionless, scene.numerics)
+            del disks
+        timings["replacement_s"] = time.perf_counter() - t0
+        box0, start = list(measure.box(e)), None
     else:
-        size_class = np.searchsorted([f * g.radius * 1.0001 for f, _ in SIZE_MIX], radii)
-        angles = _orientations(g.case, g.n, rng)
-        clumps = Assembly.clumps(disks.x.to_numpy().astype(float), angles, templates, size_class,
-                                 mat.density, mat.thickness)
-        e = Engine(clumps, measure.box(disks), frictionless, scene.numerics)
-        del disks
-    timings["replacement_s"] = time.perf_counter() - t0
+        e, box0, start = resumed_engine(), resume["meta"]["box0"], resume["meta"]["start"]
 
     t0 = time.perf_counter()
-    cycles["confinement"] = _confine(e, scene, "confinement", progress)
-    timings["confinement_s"] = time.perf_counter() - t0
+    cycles["confinement"] = _confine(e, scene, "confinement", progress, start,
+                                     saver("confinement", e, box0, t0))
+    timings["confinement_s"] = timings.get("confinement_s", 0.0) + time.perf_counter() - t0
     e.set_friction(mu=mat.mu, wall_mu=mat.wall_mu)
-    states["equilibrium"] = body_state(e)
+    finish("equilibrium", e)
     return Sample(scene=scene, engine=e, equilibrium=e.get_state(), timings=timings,
                   cycles=cycles, states=states)
 
@@ -180,29 +226,44 @@ def loading_rate(scene, inertial_number=None):
     return inertial_number / (d * math.sqrt(scene.material.density / p.confinement))
 
 
-def strain_test(sample, axis="y", strain=None, rate=None, record_every=None, progress=None):
+_CURVE = ("cycle", "axial_strain", "lateral_strain", "volumetric_strain", "sigma_axial",
+          "sigma_lateral", "q")
+
+
+def strain_test(sample, axis="y", strain=None, rate=None, record_every=None, progress=None,
+                checkpoint=None, resume=None, name=None):
     """Strain-controlled loading along `axis` ('y': vertical, E2; 'x': horizontal, E1) from
-    the sample's equilibrium state, the other pair of walls servo-held at the confinement."""
+    the sample's equilibrium state, the other pair of walls servo-held at the confinement.
+
+    checkpoint / resume / name: save this test's progress as phase `name` when due, or
+    continue it from a loaded checkpoint of that phase.
+    """
     progress = progress or Progress(enabled=False)
     scene, e = sample.scene, sample.engine
     p = scene.protocol
     strain = p.small_strain if strain is None else strain
     rate = loading_rate(scene) if rate is None else rate
-    sample.restore()
     axial = (BOTTOM, TOP) if axis == "y" else (LEFT, RIGHT)
     lateral = (LEFT, RIGHT) if axis == "y" else (BOTTOM, TOP)
-    for wall in lateral:
-        e.set_wall_servo(wall, p.confinement, alpha=p.servo_alpha, max_speed=p.max_wall_speed)
-    x0, x1, y0, y1 = measure.box(e)
-    length0 = (y1 - y0) if axis == "y" else (x1 - x0)
-    width0 = (x1 - x0) if axis == "y" else (y1 - y0)
-    e.set_wall_velocity(axial[0], +0.5 * rate * length0)
-    e.set_wall_velocity(axial[1], -0.5 * rate * length0)
+    if resume is None:
+        sample.restore()
+        for wall in lateral:
+            e.set_wall_servo(wall, p.confinement, alpha=p.servo_alpha, max_speed=p.max_wall_speed)
+        x0, x1, y0, y1 = measure.box(e)
+        length0 = (y1 - y0) if axis == "y" else (x1 - x0)
+        width0 = (x1 - x0) if axis == "y" else (y1 - y0)
+        e.set_wall_velocity(axial[0], +0.5 * rate * length0)
+        e.set_wall_velocity(axial[1], -0.5 * rate * length0)
+        rows, done, spent = [], 0, 0.0
+    else:
+        e.set_state(resume["state"])
+        length0, width0 = resume["meta"]["length0"], resume["meta"]["width0"]
+        rows = [tuple(r) for r in resume["arrays"]["rows"].tolist()]
+        done, spent = resume["meta"]["done"], resume["meta"]["spent"]
     total = int(math.ceil(strain / (rate * e.dt)))
     record_every = record_every or max(1, total // 200)
-    rows = []
     names = ("left", "right", "bottom", "top")
-    t0 = time.perf_counter()
+    t0 = time.perf_counter() - spent
 
     def record():
         x0, x1, y0, y1 = measure.box(e)
@@ -214,17 +275,19 @@ def strain_test(sample, axis="y", strain=None, rate=None, record_every=None, pro
         ea, el = (length0 - length) / length0, (width0 - width) / width0
         rows.append((e.cycle, ea, el, ea + el, sa, sl, sa - sl))
 
-    record()
-    done = 0
+    if not rows:
+        record()
     while done < total:
         n = min(record_every, total - done)
         e.step(n)
         done += n
         record()
         progress(f"{axis}-loading", done, axial_strain=rows[-1][1], q=rows[-1][6])
-    keys = ("cycle", "axial_strain", "lateral_strain", "volumetric_strain", "sigma_axial",
-            "sigma_lateral", "q")
-    curve = {k: np.array(col) for k, col in zip(keys, zip(*rows))}
+        if checkpoint is not None and checkpoint.due() and done < total:
+            meta = dict(length0=length0, width0=width0, done=done,
+                        spent=time.perf_counter() - t0, box0=list(measure.box(e)))
+            checkpoint.save(name, e, meta, rows=np.array(rows))
+    curve = {k: np.array(col) for k, col in zip(_CURVE, zip(*rows))}
     d = 2 * scene.grains.radius * sum(f * w for f, w in SIZE_MIX)
     inertial = rate * d * math.sqrt(scene.material.density / p.confinement)
     for wall in axial:
@@ -245,42 +308,92 @@ def _snapshot(path, e, table, title):
                     size=(1600, 800))
 
 
-def run_biaxial(scene, out, progress=None, pictures=True):
+def _load_curve(path):
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    return {k: np.atleast_1d(data[k]) for k in _CURVE}
+
+
+def run_biaxial(scene, out, progress=None, pictures=True, resume=False, checkpoint_every_s=180.0):
     """Steps 1-6 of REFERENCE section 3 for one sample; writes the outputs into `out`.
 
-    Returns the summary dict (also written as out/summary.json).
+    A checkpoint (out/checkpoint.npz) is written every `checkpoint_every_s` seconds of
+    wall time; `resume=True` continues from it (finished tests are read back from their
+    CSV files). Returns the summary dict (also written, last, as out/summary.json).
     """
     from pathlib import Path
     from . import export
+    from .checkpoint import Checkpoint
     from .outputs import write_csv, write_json, write_npz
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    for stale in out.rglob(".*.part"):        # temporary files of a killed run
+        stale.unlink()
     progress = progress or Progress()
     start = time.perf_counter()
-    sample = prepare_sample(scene, progress)
-    e = sample.engine
+    checkpoint = Checkpoint(out / "checkpoint.npz", checkpoint_every_s)
+    saved = checkpoint.load() if resume else None
+    if saved is not None and saved["meta"].get("scene") != scene.to_dict():
+        raise ValueError(f"{checkpoint.path} was written for another scene; "
+                         "rerun without --resume or with the same options")
+    phase = saved["meta"]["phase"] if saved else None
+    elapsed0 = saved["meta"].get("wall_time_s", 0.0) if saved else 0.0
+
+    class SceneCheckpoint(Checkpoint):
+        def save(self, phase, engine, meta, **arrays):
+            meta = dict(meta, scene=scene.to_dict(), tests=tests_meta,
+                        wall_time_s=elapsed0 + time.perf_counter() - start, sample=sample_meta)
+            super().save(phase, engine, meta, **arrays)
+
+    tests_meta = dict(saved["meta"]["tests"]) if saved else {}
+    sample_meta = dict(saved["meta"].get("sample", {})) if saved else {}
+    checkpoint = SceneCheckpoint(out / "checkpoint.npz", checkpoint_every_s)
+    write_state = lambda name, arrays: write_npz(out / "states" / f"{name}.npz", **arrays)
+
+    if phase in (None, "compaction", "confinement"):
+        sample = prepare_sample(scene, progress, checkpoint, saved, on_state=write_state)
+        e = sample.engine
+        write_npz(out / "states" / "equilibrium_state.npz", **sample.equilibrium)
+        sample_meta = dict(timings=sample.timings, cycles=sample.cycles)
+        saved = None
+    else:
+        mat = scene.material
+        e = Engine(saved["assembly"], saved["meta"]["box0"], mat, scene.numerics)
+        with np.load(out / "states" / "equilibrium_state.npz") as f:
+            equilibrium = {k: f[k] for k in f.files}
+        sample = Sample(scene=scene, engine=e, equilibrium=equilibrium,
+                        timings=sample_meta["timings"], cycles=sample_meta["cycles"])
     timings = dict(sample.timings)
 
+    sample.restore()
     table, described = export.write_contact_table(out / "contacts.csv", e, scene)
     walls = measure.wall_stress(e)
-    for phase, arrays in sample.states.items():
-        write_npz(out / "states" / f"{phase}.npz", **arrays)
 
+    p = scene.protocol
+    plan = [("E2", "y", p.small_strain, loading_rate(scene)),
+            ("E1", "x", p.small_strain, loading_rate(scene))]
+    if p.full_strain > 0:
+        plan.append(("full", "y", p.full_strain, loading_rate(scene, p.full_inertial_number)))
     tests = {}
-    for name, axis in (("E2", "y"), ("E1", "x")):
-        result = strain_test(sample, axis, progress=progress)
+    for name, axis, strain, rate in plan:
+        csv_path = out / ("stress_strain.csv" if name == "full" else f"{name.lower()}_test.csv")
+        if name in tests_meta:
+            m = tests_meta[name]
+            tests[name] = StrainTest(axis, _load_curve(csv_path), m["rate"], m["inertial"],
+                                     m["wall_time_s"])
+            continue
+        resume_here = saved if (saved and saved["meta"]["phase"] == name) else None
+        result = strain_test(sample, axis, strain, rate, progress=progress,
+                             checkpoint=checkpoint, resume=resume_here, name=name)
         tests[name] = result
+        write_csv(csv_path, result.curve, integer=("cycle",))
+        tests_meta[name] = dict(rate=result.strain_rate, inertial=result.inertial_number,
+                                wall_time_s=result.wall_time_s)
+        if name == "full":
+            write_state("final", body_state(e))
+    for name, result in tests.items():
         timings[f"{name}_test_s"] = result.wall_time_s
-        write_csv(out / f"{name.lower()}_test.csv", result.curve, integer=("cycle",))
-    full = None
-    if scene.protocol.full_strain > 0:
-        rate = loading_rate(scene, scene.protocol.full_inertial_number)
-        full = strain_test(sample, "y", strain=scene.protocol.full_strain, rate=rate,
-                           progress=progress)
-        timings["full_test_s"] = full.wall_time_s
-        write_csv(out / "stress_strain.csv", full.curve, integer=("cycle",))
-        write_npz(out / "states" / "final.npz", **body_state(e))
+    full = tests.get("full")
 
     if pictures:
         t0 = time.perf_counter()
@@ -296,7 +409,7 @@ def run_biaxial(scene, out, progress=None, pictures=True):
 
     g, n = scene.grains, scene.numerics
     summary = dict(
-        a2=g.a2, case=g.case, shape=g.shape, n_grains=e.nb, n_disks=e.nd, seed=scene.protocol.seed,
+        a2=g.a2, case=g.case, shape=g.shape, n_grains=e.nb, n_disks=e.nd, seed=p.seed,
         porosity=described["porosity"], coordination=described["coordination"],
         n_contacts=described["n_contacts"], volume=described["volume"],
         E1=tests["E1"].modulus, E2=tests["E2"].modulus,
@@ -306,7 +419,9 @@ def run_biaxial(scene, out, progress=None, pictures=True):
         peak_friction_angle_deg=full.peak_friction_angle if full else None,
         inertial_number=tests["E2"].inertial_number, strain_rate=tests["E2"].strain_rate,
         dt=e.dt, dt_critical=e.dt_critical, cycles=sample.cycles,
-        precision=n.precision, arch=n.arch, update_every=n.update_every,
-        timings=timings, wall_time_s=time.perf_counter() - start, scene=scene.to_dict())
+        precision=n.precision, arch=n.arch, update_every=n.update_every, resumed=bool(resume),
+        timings=timings, wall_time_s=elapsed0 + time.perf_counter() - start,
+        scene=scene.to_dict())
     write_json(out / "summary.json", summary)
+    checkpoint.clear()
     return summary

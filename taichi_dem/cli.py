@@ -41,6 +41,9 @@ def _parser():
     b.add_argument("--out", required=True, help="output folder")
     b.add_argument("--quiet", action="store_true", help="no progress lines")
     b.add_argument("--no-pictures", action="store_true", help="skip the PNG outputs")
+    b.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.npz")
+    b.add_argument("--checkpoint-every", type=float, default=180.0, metavar="SECONDS",
+                   help="wall time between checkpoints (default 180 s)")
     for option, (section, key, kind) in _OPTIONS.items():
         b.add_argument("--" + option.replace("_", "-"), dest=option, type=kind, default=None,
                        help=f"scene {section}.{key}")
@@ -68,8 +71,13 @@ def main(argv=None):
         print(f"error: {exc}", file=sys.stderr)
         return 2
     from .biaxial import run_biaxial, Progress
+    if args.checkpoint_every <= 0:
+        print(f"error: --checkpoint-every={args.checkpoint_every} must be > 0 seconds",
+              file=sys.stderr)
+        return 2
     summary = run_biaxial(scene, args.out, progress=Progress(enabled=not args.quiet),
-                          pictures=not args.no_pictures)
+                          pictures=not args.no_pictures, resume=args.resume,
+                          checkpoint_every_s=args.checkpoint_every)
     keys = ("porosity", "coordination", "E1", "E2", "n_grains", "n_contacts", "wall_time_s")
     print(json.dumps({k: summary[k] for k in keys}, indent=2))
     return 0

@@ -21,16 +21,18 @@ def stress_error(engine, target, walls=(LEFT, RIGHT, BOTTOM, TOP)):
 
 
 def confine(engine, stress, *, alpha=0.5, max_speed=0.05, tolerance=0.01, force_ratio=1e-4,
-            speed=None, max_cycles=1_000_000, chunk=250, progress=None):
+            speed=None, max_cycles=1_000_000, chunk=250, progress=None, start=None,
+            on_chunk=None):
     """Servo all four walls to `stress` (Pa) until equilibrium.
 
     Equilibrium: every wall within `tolerance` of the target and the unbalanced force
     ratio below `force_ratio` (or, if `speed` is given, every body slower than `speed`
-    m/s). Returns the number of cycles run.
+    m/s). Returns the number of cycles run. `start`: the cycle the phase began at (to
+    resume it); `on_chunk(start)` is called after every unconverged chunk (checkpoints).
     """
     for wall in (LEFT, RIGHT, BOTTOM, TOP):
         engine.set_wall_servo(wall, stress, alpha=alpha, max_speed=max_speed)
-    start = engine.cycle
+    start = engine.cycle if start is None else start
     while engine.cycle - start < max_cycles:
         engine.step(chunk)
         err = stress_error(engine, stress)
@@ -44,6 +46,8 @@ def confine(engine, stress, *, alpha=0.5, max_speed=0.05, tolerance=0.01, force_
             progress(engine.cycle - start, err, still)
         if err < tolerance and done:
             return engine.cycle - start
+        if on_chunk is not None:
+            on_chunk(start)
     raise ConvergenceError(f"confinement to {stress:.3g} Pa did not converge in {max_cycles} "
                            f"cycles: stress error {err:.3g}, criterion value {still:.3g}; raise "
                            f"protocol.max_cycles or loosen the tolerance")
