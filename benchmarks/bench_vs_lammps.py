@@ -23,8 +23,8 @@ the best round of each is kept (the 2 cores are shared with other jobs).
 Physics check (``--check-steps``, default 2000 steps in all, 100 of them warm-up): from
 the same state, serial LAMMPS and our engine (float64 and float32, 2 threads, leapfrog
 started at v(-dt/2) = v(0) - dt/2 F(0)/m so that it follows LAMMPS's velocity-Verlet
-trajectory) must agree on the mean disk-disk contact stress and the kinetic energy within
-the tolerances ``STRESS_TOL`` and ``KE_TOL`` below.
+trajectory) must agree on the mean disk-disk contact stress (clumps: the mean normal wall
+stress) and the kinetic energy within the relative tolerances ``TOL`` below.
 """
 from __future__ import annotations
 
@@ -165,14 +165,14 @@ def print_tables(result):
         allr = " / ".join(f"{x / 1e6:.2f}" for x in r["all"])
         print(f"| {r['case']} | {r['config']} | {r['steps']} | {r['disk_steps_per_s'] / 1e6:.2f} | {allr} |")
     if checks:
-        print(f"\nPhysics check ({result['check_steps']} steps from the same state; relative "
+        print(f"\nPhysics check ({result.get('check_steps', 2000)} steps from the same state; relative "
               f"tolerances {TOL}):")
         print("| case | precision | stress | ours / LAMMPS (Pa) | rel. diff "
               "| KE ours / LAMMPS (J) | rel. diff | ok |")
         print("|---|---|---|---|---|---|---|---|")
         for c in checks:
             for p, o in c["ours"].items():
-                print(f"| {c['case']} | {p} | {c['stress_kind']} | {o['mean_stress']:.6g} / {c['lammps_mean_stress']:.6g} "
+                print(f"| {c['case']} | {p} | {c.get('stress_kind', 'contact' if c['case'].startswith('disks') else 'wall')} | {o['mean_stress']:.6g} / {c['lammps_mean_stress']:.6g} "
                       f"| {o['rel_stress']:+.1e} | {o['kinetic_energy']:.6g} / "
                       f"{c['lammps_kinetic_energy']:.6g} | {o['rel_ke']:+.1e} | "
                       f"{'yes' if o['ok'] else 'NO'} |")

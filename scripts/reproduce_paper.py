@@ -74,6 +74,9 @@ def parser():
     p.add_argument("--force", action="store_true", help="rerun finished samples")
     p.add_argument("--timeout", type=float, default=None, help="seconds allowed per sample")
     p.add_argument("--no-media", action="store_true", help="skip snapshots and video")
+    p.add_argument("--checkpoint-every", type=float, default=None, metavar="SECONDS",
+                   help="wall time between a sample's checkpoints (engine default 180 s); an "
+                        "unfinished sample with a checkpoint of the same scene resumes from it")
     for opt, (section, key, kind, text) in KNOBS.items():
         p.add_argument("--" + opt.replace("_", "-"), dest=opt, type=kind, default=None,
                        help=f"scene {section}.{key}: {text}")
@@ -139,7 +142,7 @@ def main(argv=None):
 
     samples = out / "samples"
     folders = {s: samples / s.name for s in specs}
-    jobs, skipped = [], []
+    jobs, skipped, resumed = [], [], []
     try:
         for spec in specs:
             d = scenes[spec].to_dict()
@@ -149,7 +152,12 @@ def main(argv=None):
             else:
                 if args.force:
                     (folders[spec] / "summary.json").unlink(missing_ok=True)
-                jobs.append((folders[spec], study.to_toml(d)))
+                    (folders[spec] / "checkpoint.npz").unlink(missing_ok=True)
+                resume = study.checkpoint_action(folders[spec], d) == "resume"
+                if resume:
+                    resumed.append(spec.name)
+                jobs.append((folders[spec], study.to_toml(d), args.timeout, resume,
+                             args.checkpoint_every))
     except study.StudyError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -157,7 +165,8 @@ def main(argv=None):
              f"a local Dask cluster of {args.workers} workers" if args.dask else
              f"{args.workers} local worker processes")
     print(f"study: {len(specs)} samples ({grains} grains, full strain {full}, seeds {seeds}); "
-          f"{len(skipped)} finished and skipped, {len(jobs)} to run on {where}"
+          f"{len(skipped)} finished and skipped, {len(jobs)} to run"
+          + (f" ({len(resumed)} from their checkpoints)" if resumed else "") + f" on {where}"
           + (f", {threads} thread(s) each" if threads else ""), flush=True)
     done_count = [0]
 

@@ -20,7 +20,6 @@ from __future__ import annotations
 import csv
 import html
 import json
-import math
 import os
 import subprocess
 import sys
@@ -180,9 +179,36 @@ def check_finished(folder, scene_dict):
     return summary
 
 
+def checkpoint_action(folder, scene_dict):
+    """What to do with an unfinished sample's ``checkpoint.npz`` (written by the engine
+    every few minutes): ``"resume"`` (same scene: the engine continues the phase it was
+    in), ``"fresh"`` (none, or one of the same sample run with other threads/arch, which
+    the engine cannot resume: removed), or StudyError (another scene: use --force)."""
+    path = Path(folder) / "checkpoint.npz"
+    if not path.is_file():
+        return "fresh"
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            saved = json.loads(str(f["meta"])).get("scene")
+    except Exception:   # noqa: BLE001 - unreadable: a fresh run rewrites it
+        path.unlink()
+        return "fresh"
+    if json.loads(json.dumps(saved)) == json.loads(json.dumps(scene_dict)):
+        return "resume"
+    old, new = _comparable(saved or {}), _comparable(scene_dict)
+    if old == new:
+        path.unlink()
+        return "fresh"
+    diffs = [f"{s}.{k}: {old.get(s, {}).get(k)!r} -> {v!r}"
+             for s, values in new.items() for k, v in values.items() if old.get(s, {}).get(k) != v]
+    raise StudyError(f"{path} is a checkpoint of another scene ({'; '.join(diffs)}); "
+                     "use another --out, or --force to start it again")
+
+
 # --------------------------------------------------------------------------- running
-def run_sample(folder, toml_text, timeout=None):
-    """Run one sample in a fresh process (``python -m taichi_dem biaxial``) into ``folder``.
+def run_sample(folder, toml_text, timeout=None, resume=False, checkpoint_every=None):
+    """Run one sample in a fresh process (``python -m taichi_dem biaxial``) into ``folder``;
+    ``resume``: continue from its checkpoint (``--resume``).
 
     Writes ``folder/scene.toml`` and ``folder/run.log`` (the process's output). Returns a
     dict: ``folder``, ``ok``, ``returncode``, ``wall_s``, ``host``, ``log_tail``. Runs the
@@ -197,6 +223,10 @@ def run_sample(folder, toml_text, timeout=None):
                PYTHONUNBUFFERED="1")
     cmd = [sys.executable, "-m", "taichi_dem", "biaxial", "--scene", str(scene_path),
            "--out", str(folder)]
+    if resume:
+        cmd.append("--resume")
+    if checkpoint_every:
+        cmd += ["--checkpoint-every", str(float(checkpoint_every))]
     t0 = time.perf_counter()
     with open(folder / "run.log", "w") as log:
         log.write(" ".join(cmd) + "\n")
@@ -214,10 +244,10 @@ def run_sample(folder, toml_text, timeout=None):
 
 
 def run_local(jobs, workers, report):
-    """Run ``jobs`` (list of (folder, toml)) with at most ``workers`` processes at a time."""
+    """Run ``jobs`` (argument tuples of :func:`run_sample`) with at most ``workers`` processes at a time."""
     results = []
     with ThreadPoolExecutor(max_workers=max(1, int(workers))) as pool:
-        futures = [pool.submit(run_sample, folder, toml) for folder, toml in jobs]
+        futures = [pool.submit(run_sample, *job) for job in jobs]
         for fut in as_completed(futures):
             res = fut.result()
             report(res)
@@ -251,9 +281,9 @@ def run_dask(jobs, address, workers, threads, report):
         client = Client(cluster)
     results = []
     try:
-        futures = [client.submit(run_sample, str(Path(folder).resolve()), toml, pure=False,
-                                 key=f"sample-{Path(folder).name}-{time.time_ns()}")
-                   for folder, toml in jobs]
+        futures = [client.submit(run_sample, str(Path(job[0]).resolve()), *job[1:], pure=False,
+                                 key=f"sample-{Path(job[0]).name}-{time.time_ns()}")
+                   for job in jobs]
         for fut in dask_completed(futures):
             res = fut.result()
             report(res)

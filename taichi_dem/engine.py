@@ -475,8 +475,10 @@ class Engine:
             raise InstabilityError(
                 f"unstable run at cycle {self.cycle}: {why}. Likely causes: the time step "
                 f"dt={self.dt_value:.3e} s is too large for the stiffest contact or lightest "
-                f"body (critical {self.dt_critical:.3e} s), or the servo gain / wall speed "
-                f"is too high. Lower numerics.safety or numerics.dt.")
+                f"body (critical {self.dt_critical:.3e} s), the servo gain / wall speed "
+                f"is too high, or the contacts are too soft for the applied stress "
+                f"(kN / stress too small). Lower numerics.safety or numerics.dt, "
+                f"protocol.max_wall_speed, or raise material.kn.")
 
     # ------------------------------------------------------------ state copy
     _STATE_FIELDS = ("x", "v", "f", "angle", "w", "torque", "wall_pos", "wall_vel", "wall_servo",

@@ -178,3 +178,26 @@ def test_dask_local_cluster(tmp_path):
     assert (out / "samples" / "a2_1.0_case_1_disk_seed_0" / "summary.json").is_file()
     with open(out / "results.csv", newline="") as fh:
         assert len(list(csv.DictReader(fh))) == 1
+
+
+def test_checkpoint_action(tmp_path):
+    """An unfinished sample resumes from a checkpoint of its own scene, starts again after
+    one that only differs in threads, and refuses one of another scene."""
+    from taichi_dem.scene import Scene
+    scene = study.scene_for(study.SampleSpec(2.25, 1, "clump", 0), Scene()).to_dict()
+    ck = tmp_path / "checkpoint.npz"
+    assert study.checkpoint_action(tmp_path, scene) == "fresh"
+
+    def save(sc):
+        np.savez(ck, meta=np.array(json.dumps({"phase": "confinement", "scene": sc})))
+
+    save(scene)
+    assert study.checkpoint_action(tmp_path, scene) == "resume"
+    other = json.loads(json.dumps(scene))
+    other["numerics"]["threads"] = 3
+    save(other)
+    assert study.checkpoint_action(tmp_path, scene) == "fresh" and not ck.exists()
+    other["grains"]["n"] = 41
+    save(other)
+    with pytest.raises(study.StudyError, match="grains.n"):
+        study.checkpoint_action(tmp_path, scene)

@@ -1,0 +1,229 @@
+"""Reliability (issue 8): bad input, stability at the extremes, kill and resume."""
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from taichi_dem import (Assembly, Engine, InstabilityError, Material, Numerics, Scene,
+                        SceneError, measure, protocol)
+from taichi_dem.biaxial import prepare_sample, strain_test
+from taichi_dem.clump_shape import make_clump
+from helpers import compacted_disks
+
+R = 1e-3
+
+
+# ----------------------------------------------------------------- bad input
+@pytest.mark.parametrize("data, name", [
+    ({"grains": {"radius": -1e-3}}, "grains.radius"),
+    ({"grains": {"radius": 0.0}}, "grains.radius"),
+    ({"material": {"kn": 0.0}}, "material.kn"),
+    ({"material": {"density": -5.0}}, "material.density"),
+    ({"material": {"mu": -0.1}}, "material.mu"),
+    ({"grains": {"a2": 0.8}}, "grains.a2"),
+    ({"grains": {"n": 0}}, "grains.n"),
+    ({"grains": {"n": 2.5}}, "grains.n"),
+    ({"grains": {"case": 4}}, "grains.case"),
+    ({"grains": {"colour": 1}}, "grains.colour"),
+    ({"grain": {"n": 10}}, "grain"),
+    ({"numerics": {"arch": "tpu"}}, "numerics.arch"),
+    ({"numerics": {"precision": "float16"}}, "numerics.precision"),
+    ({"numerics": {"safety": "fast"}}, "numerics.safety"),
+    ({"protocol": {"aspect": 0.0}}, "protocol.aspect"),
+    ({"protocol": {"confinement": float("nan")}}, "protocol.confinement"),
+])
+def test_bad_scene_values_name_the_parameter(data, name):
+    with pytest.raises(SceneError, match=name.replace(".", r"\.")):
+        Scene.from_dict(data)
+
+
+def test_bad_toml_and_clump_disks_and_box(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[grains]\nn = = 3\n")
+    with pytest.raises(SceneError, match="not valid TOML"):
+        Scene.from_toml(bad)
+    with pytest.raises(SceneError, match="cannot be read"):
+        Scene.from_toml(tmp_path / "missing.toml")
+    with pytest.raises(ValueError, match="n_disks"):
+        make_clump(3.0, 4)
+    a = Assembly.disks([[0.0, 0.0]], [R])
+    with pytest.raises(SceneError, match="box"):
+        Engine(a, (1.0, 0.0, 0.0, 1.0))
+
+
+def test_packing_that_cannot_fit_fails_early():
+    scene = Scene.from_dict({"grains": {"n": 50, "shape": "disk", "a2": 1.0},
+                             "protocol": {"initial_solid_fraction": 0.7}})
+    with pytest.raises(ValueError, match="initial_solid_fraction"):
+        prepare_sample(scene)
+
+
+def test_cli_rejects_bad_values_before_work(tmp_path):
+    cmd = [sys.executable, "-m", "taichi_dem", "biaxial", "--a2", "0.5", "--out", str(tmp_path)]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2 and "grains.a2" in run.stderr
+    run = subprocess.run(cmd[:5] + ["1.56", "--clump-disks", "3", "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2 and "n_disks" in run.stderr
+
+
+def test_time_step_above_critical_is_refused():
+    a = Assembly.disks([[0.0, 0.0], [2.5e-3, 0.0]], [R, R])
+    with pytest.raises(SceneError, match="critical time step"):
+        Engine(a, (-0.01, 0.01, -0.01, 0.01), numerics=Numerics(dt=1e-4))
+
+
+# -------------------------------------------------------------- stability
+
+
+def test_near_critical_time_step_is_stable_and_beyond_stops_cleanly():
+    base = compacted_disks(n=200, seed=5)
+    x, r, box = base.x.to_numpy(), base.radius.to_numpy(), measure.box(base)
+    for factor, stable in ((0.9, True), (1.5, False)):
+        e = Engine(Assembly.disks(x, r), box, Material(mu=0.45),
+                   Numerics(dt=factor * base.dt_critical, damping=0.0), allow_unstable_dt=True)
+        e.v.from_numpy(np.random.default_rng(0).normal(0, 1e-3, (e.nb, 2)))
+        if stable:
+            e.step(3000)
+            e.check_health()
+            assert np.all(np.isfinite(e.x.to_numpy()))
+        else:
+            with pytest.raises(InstabilityError, match="time step"):
+                e.step(3000)
+
+
+STIFF = Material(kn=1.5e9, kt=1.0e9, wall_kn=1.5e9, wall_kt=1.0e9, mu=0.0)   # kN x 100
+
+
+@pytest.mark.parametrize("material, stress", [(STIFF, 1e7)])
+def test_stiff_contacts_and_high_stress_confine_without_blow_up(material, stress):
+    e = compacted_disks(n=150, seed=6, stress=stress, material=material)
+    s = measure.wall_stress(e)
+    assert abs(s["xx"] - stress) / stress < 0.01
+    assert abs(measure.contact_stress(e)[1, 1] - s["yy"]) / s["yy"] < 0.02
+    pc = measure.pair_contacts(e)
+    # overlap scales as stress d / kN: mean about 0.013 R here (kN / stress = 150)
+    assert pc["overlap"].mean() < 0.03 * R and pc["overlap"].max() < 0.1 * R
+
+
+def test_10_mpa_on_paper_contacts_stops_cleanly():
+    """kN / sigma = 1.5: overlaps would exceed the radii; the run stops with the cause."""
+    with pytest.raises(InstabilityError, match="kN / stress"):
+        compacted_disks(n=150, seed=6, stress=1e7, material=Material(mu=0.0))
+
+
+@pytest.mark.parametrize("mu", [0.0, 10.0])
+def test_friction_extremes_hold_the_confinement(mu):
+    e = compacted_disks(n=150, seed=7)
+    e.set_friction(mu=mu)
+    protocol.confine(e, 1e5, max_speed=0.5)
+    sigma = measure.contact_stress(e)
+    assert sigma[0, 0] == pytest.approx(1e5, rel=0.02)
+
+
+def test_single_grain_and_empty_box():
+    a = Assembly.disks([[0.0, 0.0]], [R])
+    e = Engine(a, (-2e-3, 2e-3, -2e-3, 2e-3))
+    e.step(100)
+    assert np.allclose(e.x.to_numpy(), 0.0) and measure.coordination(e) == 0.0
+    with pytest.raises(SceneError, match="grains.n"):
+        Scene.from_dict({"grains": {"n": 0}})
+
+
+def test_large_initial_overlaps_are_pushed_apart_without_explosion():
+    rng = np.random.default_rng(3)
+    n = 200
+    r = np.full(n, R)
+    x = rng.uniform(0.005, 0.025, (n, 2))      # solid fraction 2.5: deep overlaps everywhere
+    e = Engine(Assembly.disks(x, r), (0.0, 0.03, 0.0, 0.03), Material(mu=0.0), Numerics(safety=0.1))
+    e.step(20000)
+    pc = measure.pair_contacts(e)
+    assert pc["overlap"].max(initial=0.0) < 0.05 * R
+    assert measure.max_speed(e) < 1.0
+    assert np.all(np.abs(e.x.to_numpy() - 0.015) < 0.016)   # nobody left the box
+
+
+def test_a2_3_clumps_reach_and_hold_confinement():
+    scene = Scene.from_dict({"grains": {"n": 100, "a2": 3.0, "clump_disks": 32, "case": 1},
+                             "protocol": {"full_strain": 0.0}})
+    sample = prepare_sample(scene)
+    e = sample.engine
+    e.step(3000)
+    s = measure.wall_stress(e)
+    for w in ("left", "right", "bottom", "top"):
+        assert abs(s[w] - 1e5) / 1e5 < 0.02
+    assert measure.contact_stress(e)[0, 0] == pytest.approx(s["xx"], rel=0.02)
+
+
+def test_float32_run_is_close_to_float64(tmp_path):
+    code = """
+import json, sys
+from taichi_dem import Scene
+from taichi_dem.biaxial import prepare_sample, strain_test
+scene = Scene.from_dict({"grains": {"n": 60, "a2": 1.56}, "numerics": {"precision": sys.argv[1]},
+                         "protocol": {"full_strain": 0.0}})
+s = prepare_sample(scene)
+print(json.dumps({"porosity": s.porosity, "E2": strain_test(s, "y").modulus}))
+"""
+    script = tmp_path / "run.py"
+    script.write_text(code)
+    out = {}
+    for precision in ("float64", "float32"):
+        run = subprocess.run([sys.executable, str(script), precision], capture_output=True,
+                             text=True, timeout=600)
+        out[precision] = json.loads(run.stdout.strip().splitlines()[-1])
+    # measured: porosity within 1e-3 relative, E2 within 5 % (float32 takes another path
+    # through the random packing, so this is a statistical, not a bitwise, agreement)
+    assert out["float32"]["porosity"] == pytest.approx(out["float64"]["porosity"], rel=0.02)
+    assert out["float32"]["E2"] == pytest.approx(out["float64"]["E2"], rel=0.15)
+
+
+# ------------------------------------------------------- checkpoints, resume
+ARGS = ["biaxial", "--a2", "1.56", "--case", "1", "--grains", "40", "--seed", "3",
+        "--threads", "1", "--full-strain", "0.01", "--no-pictures", "--quiet",
+        "--checkpoint-every", "0.5"]
+
+
+def _phase(path):
+    try:
+        with np.load(path) as f:
+            return json.loads(str(f["meta"]))["phase"]
+    except Exception:
+        return None
+
+
+def test_sigkill_then_resume_is_bit_identical_and_leaves_no_partial_file(tmp_path):
+    cmd = [sys.executable, "-m", "taichi_dem"] + ARGS
+    reference = subprocess.run(cmd + ["--out", str(tmp_path / "a")], capture_output=True,
+                               text=True, timeout=600)
+    assert reference.returncode == 0, reference.stderr
+    out = tmp_path / "b"
+    run = subprocess.Popen(cmd + ["--out", str(out)], stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+    deadline = time.time() + 300
+    while time.time() < deadline and _phase(out / "checkpoint.npz") not in ("E2", "E1", "full"):
+        time.sleep(0.2)
+    os.kill(run.pid, signal.SIGKILL)
+    run.wait()
+    assert _phase(out / "checkpoint.npz") in ("E2", "E1", "full")
+    for path in out.rglob("*"):      # every file under its final name is complete
+        if path.suffix == ".json":
+            json.loads(path.read_text())
+        elif path.suffix == ".npz" and not path.name.startswith("."):
+            np.load(path).files
+    assert not (out / "summary.json").exists()
+    resumed = subprocess.run(cmd + ["--out", str(out), "--resume"], capture_output=True,
+                             text=True, timeout=600)
+    assert resumed.returncode == 0, resumed.stderr
+    a = json.loads((tmp_path / "a" / "summary.json").read_text())
+    b = json.loads((out / "summary.json").read_text())
+    for key in ("porosity", "coordination", "E1", "E2", "n_contacts", "peak_friction_angle_deg"):
+        assert a[key] == b[key]
+    assert (tmp_path / "a" / "stress_strain.csv").read_text() == (out / "stress_strain.csv").read_text()
+    assert not list(out.rglob("*.part")) and not (out / "checkpoint.npz").exists()
