@@ -172,6 +172,8 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
             radii = generate.size_mix(g.n, g.radius, rng)
             x, box = generate.random_cloud(math.sqrt(g.a2) * radii, p.aspect,
                                            p.initial_solid_fraction, rng)
+            order = generate.spatial_order(x, 4 * math.sqrt(g.a2) * radii.max())
+            x, radii = x[order], radii[order]
             timings["generation_s"] = time.perf_counter() - t0
             t0 = time.perf_counter()
             disks = Engine(Assembly.disks(x, math.sqrt(g.a2) * radii, mat.density,
@@ -329,6 +331,8 @@ def run_biaxial(scene, out, progress=None, pictures=True, resume=False, checkpoi
     out.mkdir(parents=True, exist_ok=True)
     for stale in out.rglob(".*.part"):        # temporary files of a killed run
         stale.unlink()
+    if not resume and (out / "summary.json").exists():
+        (out / "summary.json").unlink()       # a fresh run: "summary exists" means finished
     progress = progress or Progress()
     start = time.perf_counter()
     checkpoint = Checkpoint(out / "checkpoint.npz", checkpoint_every_s)

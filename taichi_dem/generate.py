@@ -56,3 +56,12 @@ def random_cloud(radii, aspect, solid_fraction, rng, max_tries=2000):
             raise ValueError(f"protocol.initial_solid_fraction={solid_fraction} is too dense: "
                              f"a disk found no room after {max_tries} tries; lower it")
     return pos, (0.0, width, 0.0, height)
+
+
+def spatial_order(x, cell):
+    """Permutation that numbers points row by row of a grid of `cell` (m): neighbours in
+    space get nearby indices, so the engine's memory accesses stay local."""
+    x = np.asarray(x, float)
+    row = np.floor((x[:, 1] - x[:, 1].min()) / cell)
+    col = np.floor((x[:, 0] - x[:, 0].min()) / cell)
+    return np.lexsort((x[:, 0], col, row))

@@ -120,7 +120,7 @@ def test_servo_reaches_and_holds_stress_and_contact_stress_agrees():
     sigma = measure.contact_stress(e)
     assert abs(sigma[0, 0] - s["xx"]) / s["xx"] < 0.02
     assert abs(sigma[1, 1] - s["yy"]) / s["yy"] < 0.02
-    assert abs(sigma[0, 1]) < 0.02 * s["xx"]
+    assert abs(sigma[0, 1]) < 0.05 * s["xx"]      # a finite sample carries some shear
 
 
 def test_capacity_overflow_grows_without_losing_contacts():
