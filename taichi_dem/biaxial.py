@@ -198,6 +198,7 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
             e = Engine(clumps, measure.box(disks), frictionless, scene.numerics)
             del disks
         timings["replacement_s"] = time.perf_counter() - t0
+        e.set_friction(mu=p.confinement_mu)
         box0, start = list(measure.box(e)), None
     else:
         e, box0, start = resumed_engine(), resume["meta"]["box0"], resume["meta"]["start"]

@@ -105,6 +105,7 @@ class Protocol:
     aspect: float = _spec(2.0, 0.1, 10.0, doc="box width / height")
     initial_solid_fraction: float = _spec(0.35, 0.01, 0.7, doc="solid fraction of the random cloud")
     confinement: float = _spec(1e5, 0, 1e9, open_lo=True, doc="confining stress, Pa")
+    confinement_mu: float = _spec(0.0, 0, 100, doc="grain friction while the clumps are confined (paper: 0)")
     servo_alpha: float = _spec(0.5, 0, 1.0, open_lo=True, doc="servo relaxation factor (PFC gain)")
     max_wall_speed: float = _spec(0.2, 0, 100.0, open_lo=True, doc="servo wall speed cap, m/s")
     stress_tolerance: float = _spec(0.01, 0, 0.5, open_lo=True, doc="relative wall stress error at equilibrium")

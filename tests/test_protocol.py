@@ -43,14 +43,16 @@ def test_contact_table_matches_json_and_angle_ranges(samples, case, tmp_path):
 
 
 def test_theta_a_follows_eq5_in_case_2_and_is_spread_in_case_1(samples):
-    spread = {}
+    """Order parameter <cos 2 (theta_a - (pi/2 - theta))>: 1 when theta_a = pi/2 - theta
+    (Eq. 5, horizontal grains), 0 for a uniform spread (sampling error about 0.06 here)."""
+    order = {}
     for case in (1, 2):
         t = export.grain_contacts(samples[case].engine)
-        spread[case] = np.mean(np.abs(wrap_half(t["theta_a"] - (np.pi / 2 - t["theta"]))))
-    # horizontal grains cluster around theta_a = pi/2 - theta (Eq. 5); they turn during the
-    # frictionless confinement (measured mean deviation 0.41 rad at 80 grains)
-    assert spread[2] < 0.6 * spread[1]
-    assert spread[1] > 0.6              # random grains: pi/4 for a uniform spread
+        order[case] = np.mean(np.cos(2 * (t["theta_a"] - (np.pi / 2 - t["theta"]))))
+    # measured at 60 grains: case 2 0.42 (grains turn during the frictionless
+    # confinement, mean |angle| about 0.5 rad), case 1 -0.004
+    assert order[2] > 0.25
+    assert abs(order[1]) < 0.2
 
 
 @pytest.mark.parametrize("case", [1, 2])
