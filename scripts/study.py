@@ -23,10 +23,8 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -44,21 +42,7 @@ class StudyError(RuntimeError):
 
 
 # --------------------------------------------------------------------------- files
-@contextmanager
-def atomic_path(path):
-    """A temporary path beside ``path``, renamed onto it when the block succeeds."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+from taichi_dem.outputs import atomic_path  # noqa: E402  (one atomic writer for the project)
 
 
 def write_text(path, text):

@@ -3,8 +3,6 @@
 Each phase runs in chunks of cycles and checks its stopping criterion between chunks;
 a phase that does not converge within its cycle limit raises with what it reached.
 """
-import numpy as np
-
 from . import measure
 from .engine import LEFT, RIGHT, BOTTOM, TOP
 

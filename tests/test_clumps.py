@@ -1,9 +1,8 @@
 """Clump dynamics (issue 3): rigid bodies of member disks and the Eq. 1 stiffness update."""
-import math
 import numpy as np
 import pytest
 
-from taichi_dem import Assembly, Engine, Material, Numerics, LEFT, RIGHT, BOTTOM, TOP, measure
+from taichi_dem import Assembly, Engine, Material, Numerics, LEFT, RIGHT, measure
 from taichi_dem.clump_shape import make_clump
 from taichi_dem.validation import press_clumps
 

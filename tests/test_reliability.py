@@ -1,6 +1,5 @@
 """Reliability (issue 8): bad input, stability at the extremes, kill and resume."""
 import json
-import math
 import os
 import signal
 import subprocess
@@ -12,7 +11,7 @@ import pytest
 
 from taichi_dem import (Assembly, Engine, InstabilityError, Material, Numerics, Scene,
                         SceneError, measure, protocol)
-from taichi_dem.biaxial import prepare_sample, strain_test
+from taichi_dem.biaxial import prepare_sample
 from taichi_dem.clump_shape import make_clump
 from helpers import compacted_disks
 
