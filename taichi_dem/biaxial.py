@@ -118,7 +118,7 @@ def _confine(e, scene, phase, progress, start=None, on_chunk=None):
         progress(phase, cycles, stress_error=err, criterion=value)
 
     return protocol.confine(e, p.confinement, alpha=p.servo_alpha, max_speed=p.max_wall_speed,
-                            tolerance=p.stress_tolerance, force_ratio=p.force_ratio,
+                            approach_factor=p.approach_factor, tolerance=p.stress_tolerance, force_ratio=p.force_ratio,
                             speed=speed, max_cycles=p.max_cycles, progress=report,
                             start=start, on_chunk=on_chunk)
 

@@ -106,7 +106,7 @@ class Engine:
 
         self._load_assembly(assembly)
         self.wall_pos.from_numpy(np.array(box, self.np_real))
-        self.servo_alpha, self.max_wall_speed = 0.5, 0.05
+        self.servo_alpha, self.max_wall_speed, self.approach_factor = 0.5, 0.05, 1.0
         self._write_params()
         self.cycle = 0
         self.time = 0.0
@@ -145,7 +145,7 @@ class Engine:
     def _write_params(self):
         m, n = self.material, self.numerics
         values = [m.kn, m.kt, m.mu, m.wall_kn, m.wall_kt, m.wall_mu, n.damping, self.dt_value,
-                  m.thickness, self.servo_alpha, self.max_wall_speed, 0.0]
+                  m.thickness, self.servo_alpha, self.max_wall_speed, self.approach_factor]
         self.params.from_numpy(np.array(values, self.np_real))
 
     @property
@@ -168,12 +168,15 @@ class Engine:
         self.wall_servo[wall] = 0
         self.wall_vel[wall] = velocity
 
-    def set_wall_servo(self, wall, stress, alpha=None, max_speed=None):
-        """Servo `wall` to a compressive `stress` (Pa): PFC gain G = alpha L t / (sum k dt)."""
+    def set_wall_servo(self, wall, stress, alpha=None, max_speed=None, approach_factor=None):
+        """Servo `wall` to a compressive `stress` (Pa): PFC gain G = alpha L t / (sum k dt),
+        speed capped at max_speed (m/s), times approach_factor while no grain touches it."""
         if alpha is not None:
             self.servo_alpha = alpha
         if max_speed is not None:
             self.max_wall_speed = max_speed
+        if approach_factor is not None:
+            self.approach_factor = approach_factor
         self._write_params()
         self.wall_servo[wall] = 1
         self.wall_target[wall] = stress
@@ -301,7 +304,10 @@ class Engine:
         extent = height if wall >= BOTTOM else width
         vmax = self.params[10] * extent / ti.max(width, height)
         speed = vmax * self._sign(error)
-        if self.wall_stiffness[wall] > 0:
+        if self.wall_stiffness[wall] == 0:   # no grain touches the wall: approach faster
+            vmax *= self.params[11]
+            speed *= self.params[11]
+        else:
             speed = self.params[9] * area * error / (self.wall_stiffness[wall] * dt)
         speed = ti.min(ti.max(speed, -vmax), vmax)
         inward = 1.0
@@ -498,7 +504,7 @@ class Engine:
             state["group_capacity"] = np.array(self.pairs.group_capacity)
         state.update(cycle=np.array(self.cycle), time=np.array(self.time),
                      mu=np.array(self.material.mu), wall_mu=np.array(self.material.wall_mu),
-                     servo=np.array([self.servo_alpha, self.max_wall_speed]))
+                     servo=np.array([self.servo_alpha, self.max_wall_speed, self.approach_factor]))
         return state
 
     def set_state(self, state):
@@ -521,5 +527,5 @@ class Engine:
             self.pairs.group.from_numpy(state["pair_group"])
         self.pairs.reference.from_numpy(state["pair_reference"])
         self.cycle, self.time = int(state["cycle"]), float(state["time"])
-        self.servo_alpha, self.max_wall_speed = (float(v) for v in state["servo"])
+        self.servo_alpha, self.max_wall_speed, self.approach_factor = (float(v) for v in state["servo"])
         self.set_friction(mu=float(state["mu"]), wall_mu=float(state["wall_mu"]))

@@ -18,9 +18,9 @@ def stress_error(engine, target, walls=(LEFT, RIGHT, BOTTOM, TOP)):
                [("left", "right", "bottom", "top")[w] for w in walls]) / target
 
 
-def confine(engine, stress, *, alpha=0.5, max_speed=0.05, tolerance=0.01, force_ratio=1e-4,
-            speed=None, max_cycles=1_000_000, chunk=250, progress=None, start=None,
-            on_chunk=None):
+def confine(engine, stress, *, alpha=0.5, max_speed=0.05, approach_factor=1.0, tolerance=0.01,
+            force_ratio=1e-4, speed=None, max_cycles=1_000_000, chunk=250, progress=None,
+            start=None, on_chunk=None):
     """Servo all four walls to `stress` (Pa) until equilibrium.
 
     Equilibrium: every wall within `tolerance` of the target and the unbalanced force
@@ -29,7 +29,8 @@ def confine(engine, stress, *, alpha=0.5, max_speed=0.05, tolerance=0.01, force_
     resume it); `on_chunk(start)` is called after every unconverged chunk (checkpoints).
     """
     for wall in (LEFT, RIGHT, BOTTOM, TOP):
-        engine.set_wall_servo(wall, stress, alpha=alpha, max_speed=max_speed)
+        engine.set_wall_servo(wall, stress, alpha=alpha, max_speed=max_speed,
+                              approach_factor=approach_factor)
     start = engine.cycle if start is None else start
     while engine.cycle - start < max_cycles:
         engine.step(chunk)

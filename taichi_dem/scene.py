@@ -108,6 +108,8 @@ class Protocol:
     confinement_mu: float = _spec(0.0, 0, 100, doc="grain friction while the clumps are confined (paper: 0)")
     servo_alpha: float = _spec(0.5, 0, 1.0, open_lo=True, doc="servo relaxation factor (PFC gain)")
     max_wall_speed: float = _spec(0.2, 0, 100.0, open_lo=True, doc="servo wall speed cap, m/s")
+    approach_factor: float = _spec(5.0, 1.0, 100.0,
+                                   doc="speed cap factor for a servo wall that no grain touches")
     stress_tolerance: float = _spec(0.01, 0, 0.5, open_lo=True, doc="relative wall stress error at equilibrium")
     equilibrium: str = _spec("force_ratio", kind=str, choices=("force_ratio", "speed"),
                              doc="equilibrium criterion")
