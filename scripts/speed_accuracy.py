@@ -70,7 +70,8 @@ def knob_table(args):
     knobs["safety"] = ("time step safety factor", "0.05", [
         (str(s), spec(_with(base, "numerics", safety=s))) for s in (0.05, 0.2, 0.5)])
     knobs["precision"] = ("float precision", "float64", [
-        (p, spec(_with(base, "numerics", precision=p))) for p in ("float64", "float32")])
+        (p, spec(_with(base, "numerics", precision=p))) for p in ("float64", "float32")]
+        + [("float32 test", spec(base, test_precision="float32"))])
     knobs["damping"] = ("local damping coefficient", "0.7", [
         (str(d), spec(_with(base, "numerics", damping=d))) for d in (0.3, 0.7, 0.9)])
     knobs["inertial_number"] = ("loading rate (inertial number of the E2 test)", "1e-05", [
@@ -132,6 +133,19 @@ def run_one(spec, full_strain):
     hist, _ = np.histogram(table["theta_a"], BINS, (-math.pi / 2, math.pi / 2))
     out["theta_a_hist"] = hist.tolist()
     out["n_contacts"] = int(len(table["a"]))
+    if spec.get("test_precision"):
+        # the float64 equilibrium state, loaded into an engine of another precision
+        from dataclasses import replace
+        from taichi_dem.biaxial import Sample
+        state, assembly, box = e.get_state(), e.assembly, list(e.wall_pos.to_numpy())
+        material = e.material
+        numerics = replace(e.numerics, precision=spec["test_precision"])
+        scene = scene.with_changes(numerics={"precision": spec["test_precision"]})
+        del sample, e
+        e = Engine(assembly, box, material, numerics)
+        e.set_state(state)
+        sample = Sample(scene=scene, engine=e, equilibrium=e.get_state())
+        out["compiled"]["precision"] = spec["test_precision"]
     if spec.get("test_update_every"):
         from dataclasses import replace
         e.numerics = replace(e.numerics, update_every=int(spec["test_update_every"]))
@@ -247,7 +261,7 @@ def markdown_table(rows):
     for r in rows:
         value = f"**{r['value']}**" if r["reference"] else r["value"]
         if "error" in r:
-            lines.append(f"| {r['knob']} | {value} | {r['error']} |||||||||| ")
+            lines.append(f"| {r['knob']} | {value} | failed: {r['error'][:140]} |||||||||| ")
             continue
         lines.append("| " + " | ".join([
             r["knob"], value, _fmt(r["prepare_s"], ".1f"), _fmt(r["test_s"], ".1f"),
@@ -267,7 +281,7 @@ def plot(rows, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(7.5, 5))
+    fig, ax = plt.subplots(figsize=(9.5, 5))
     knobs = []
     for r in rows:
         if r["knob"] not in knobs and r["knob"] != "seed":
@@ -288,8 +302,8 @@ def plot(rows, path):
     ax.set_yscale("log")
     ax.set_xlabel("cost / cost of the reference value (prepare + 1 % E2 test)")
     ax.set_ylabel("|E2 / E2(reference) - 1|   (floor 1e-4)")
-    ax.set_title("speed against accuracy, one series per knob (reference at (1, 0), not shown)")
-    ax.legend(fontsize=8)
+    ax.set_title("speed against accuracy per knob (reference value at cost 1, error 0: not shown)", fontsize=10)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     fd, tmp = tempfile.mkstemp(dir=Path(path).parent, prefix=Path(path).name + ".", suffix=".png")
@@ -325,6 +339,7 @@ def main(argv=None):
     ap.add_argument("--timeout", type=float, default=1800, help="seconds per configuration")
     ap.add_argument("--out", default="docs")
     ap.add_argument("--resume", action="store_true", help="keep results already in the JSON")
+    ap.add_argument("--retry-errors", action="store_true", help="with --resume: rerun failed ones")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
 
@@ -335,12 +350,10 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     knobs = knob_table(args)
-    if args.knobs != "all":
-        wanted = args.knobs.split(",")
-        unknown = set(wanted) - set(knobs)
-        if unknown:
-            ap.error(f"unknown knobs {sorted(unknown)}; choose from {sorted(knobs)}")
-        knobs = {k: knobs[k] for k in wanted}
+    wanted = list(knobs) if args.knobs == "all" else args.knobs.split(",")
+    unknown = set(wanted) - set(knobs)
+    if unknown:
+        ap.error(f"unknown knobs {sorted(unknown)}; choose from {sorted(knobs)}")
     store_path = out / "speed_accuracy.json"
     store = json.loads(store_path.read_text()) if args.resume and store_path.exists() else {}
     results = dict(store.get("results", {}))
@@ -348,9 +361,11 @@ def main(argv=None):
     named = {}
     for knob, (desc, ref, values) in knobs.items():
         named[knob] = (desc, ref, [(label, _key(spec, args.full_strain)) for label, spec in values])
+        if knob not in wanted:
+            continue
         for label, spec in values:
             key = _key(spec, args.full_strain)
-            if key in results and "error" not in results[key]:
+            if key in results and ("error" not in results[key] or not args.retry_errors):
                 continue
             print(f"[{time.strftime('%H:%M:%S')}] {knob} = {label} ...", file=sys.stderr, flush=True)
             results[key] = run_subprocess(spec, args.full_strain, args.timeout)
