@@ -470,9 +470,10 @@ class Engine:
                 u = self._pair_overlap(i, j)
                 ti.atomic_max(self.health[1], u / ti.min(self.radius[i], self.radius[j]))
 
-    def check_health(self, max_overlap=0.5):
+    def check_health(self, max_overlap=1.0):
         """Raise InstabilityError if the state is non-finite or an overlap exceeds
-        `max_overlap` of the smaller radius."""
+        `max_overlap` of the smaller radius (the tip members of a2 = 3 clumps are 0.085 R:
+        at 300 kPa they legitimately overlap by half their radius)."""
         self._health(self.pairs)
         bad, worst = self.health[0], self.health[1]
         if bad or not math.isfinite(worst) or worst > max_overlap:
