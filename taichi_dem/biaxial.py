@@ -21,7 +21,7 @@ import numpy as np
 from . import generate, measure, protocol
 from .assembly import Assembly
 from .clump_shape import make_clump, default_disks
-from .engine import Engine, LEFT, RIGHT, BOTTOM, TOP
+from .engine import Engine, LEFT, RIGHT, BOTTOM, TOP, WALL_NAMES
 from .generate import SIZE_MIX
 
 
@@ -265,7 +265,6 @@ def strain_test(sample, axis="y", strain=None, rate=None, record_every=None, pro
         done, spent = resume["meta"]["done"], resume["meta"]["spent"]
     total = int(math.ceil(strain / (rate * e.dt)))
     record_every = record_every or max(1, total // 200)
-    names = ("left", "right", "bottom", "top")
     t0 = time.perf_counter() - spent
 
     def record():
@@ -273,8 +272,8 @@ def strain_test(sample, axis="y", strain=None, rate=None, record_every=None, pro
         s = measure.wall_stress(e)
         length = (y1 - y0) if axis == "y" else (x1 - x0)
         width = (x1 - x0) if axis == "y" else (y1 - y0)
-        sa = 0.5 * (s[names[axial[0]]] + s[names[axial[1]]])
-        sl = 0.5 * (s[names[lateral[0]]] + s[names[lateral[1]]])
+        sa = 0.5 * (s[WALL_NAMES[axial[0]]] + s[WALL_NAMES[axial[1]]])
+        sl = 0.5 * (s[WALL_NAMES[lateral[0]]] + s[WALL_NAMES[lateral[1]]])
         ea, el = (length0 - length) / length0, (width0 - width) / width0
         rows.append((e.cycle, ea, el, ea + el, sa, sl, sa - sl))
 

@@ -78,6 +78,7 @@ class Engine:
         self.torque = ti.field(real, nb)
         self.mass = ti.field(real, nb)
         self.inertia = ti.field(real, nb)
+        self.size = ti.field(real, nb)   # equivalent radius sqrt(area / pi), m
         # member disks
         self.radius = ti.field(real, nd)
         if self.clumped:
@@ -102,7 +103,7 @@ class Engine:
         # parameters read by kernels (0-D fields, so changing them compiles nothing)
         self.params = ti.field(real, 12)
         self.moved = ti.field(ti.i32, ())
-        self.health = ti.field(real, 3)
+        self.health = ti.field(real, 2)   # [non-finite flag, largest overlap / radius]
 
         self._load_assembly(assembly)
         self.wall_pos.from_numpy(np.array(box, self.np_real))
@@ -133,6 +134,7 @@ class Engine:
         self.w.from_numpy(a.w.astype(r))
         self.mass.from_numpy(a.mass.astype(r))
         self.inertia.from_numpy(a.inertia.astype(r))
+        self.size.from_numpy(np.sqrt(a.area / np.pi).astype(r))
         self.radius.from_numpy(a.disk_radius.astype(r))
         if self.clumped:
             self.body.from_numpy(a.disk_body.astype(np.int32))
@@ -457,7 +459,8 @@ class Engine:
     # ---------------------------------------------------------------- health
     @ti.kernel
     def _health(self, pl: ti.template()):
-        """health[0]: 1 if any state is non-finite; health[1]: largest overlap / radius."""
+        """health[0]: 1 if any state is non-finite; health[1]: largest overlap over the
+        equivalent radius of the smaller grain."""
         self.health[0] = 0.0
         self.health[1] = 0.0
         for b in self.x:
@@ -468,17 +471,19 @@ class Engine:
             for k in range(pl.count[i]):
                 j = pl.partner[i, k]
                 u = self._pair_overlap(i, j)
-                ti.atomic_max(self.health[1], u / ti.min(self.radius[i], self.radius[j]))
+                size = ti.min(self.size[self._body_of(i)], self.size[self._body_of(j)])
+                ti.atomic_max(self.health[1], u / size)
 
-    def check_health(self, max_overlap=1.0):
+    def check_health(self, max_overlap=0.5):
         """Raise InstabilityError if the state is non-finite or an overlap exceeds
-        `max_overlap` of the smaller radius (the tip members of a2 = 3 clumps are 0.085 R:
-        at 300 kPa they legitimately overlap by half their radius)."""
+        `max_overlap` of the equivalent radius of the smaller grain (not of the member
+        disk: the tip members of a2 = 3 clumps are 0.085 R and at 400 kPa overlap by
+        their whole radius, which is 0.09 R of the grain)."""
         self._health(self.pairs)
         bad, worst = self.health[0], self.health[1]
         if bad or not math.isfinite(worst) or worst > max_overlap:
             why = "non-finite positions or velocities" if bad else \
-                f"an overlap of {worst:.2f} of a disk radius"
+                f"an overlap of {worst:.2f} of a grain radius"
             raise InstabilityError(
                 f"unstable run at cycle {self.cycle}: {why}. Likely causes: the time step "
                 f"dt={self.dt_value:.3e} s is too large for the stiffest contact or lightest "

@@ -4,7 +4,7 @@ Each phase runs in chunks of cycles and checks its stopping criterion between ch
 a phase that does not converge within its cycle limit raises with what it reached.
 """
 from . import measure
-from .engine import LEFT, RIGHT, BOTTOM, TOP
+from .engine import LEFT, RIGHT, BOTTOM, TOP, WALL_NAMES
 
 
 class ConvergenceError(RuntimeError):
@@ -14,8 +14,7 @@ class ConvergenceError(RuntimeError):
 def stress_error(engine, target, walls=(LEFT, RIGHT, BOTTOM, TOP)):
     """Largest relative error |sigma_wall - target| / target over `walls`."""
     s = measure.wall_stress(engine)
-    return max(abs(s[measure_name] - target) for measure_name in
-               [("left", "right", "bottom", "top")[w] for w in walls]) / target
+    return max(abs(s[WALL_NAMES[w]] - target) for w in walls) / target
 
 
 def confine(engine, stress, *, alpha=0.5, max_speed=0.05, approach_factor=1.0, tolerance=0.01,
