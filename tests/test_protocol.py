@@ -50,9 +50,11 @@ def test_theta_a_follows_eq5_in_case_2_and_is_spread_in_case_1(samples):
         t = export.grain_contacts(samples[case].engine)
         order[case] = np.mean(np.cos(2 * (t["theta_a"] - (np.pi / 2 - t["theta"]))))
     # measured at 60 grains: case 2 0.42 (grains turn during the frictionless
-    # confinement, mean |angle| about 0.5 rad), case 1 -0.004
+    # confinement, mean |angle| about 0.5 rad), case 1 -0.004 and -0.20 in two runs (with
+    # 2 threads runs differ; 60 random grains give a standard deviation of about 0.09)
     assert order[2] > 0.25
-    assert abs(order[1]) < 0.2
+    assert abs(order[1]) < 0.35
+    assert order[2] > order[1] + 0.15
 
 
 @pytest.mark.parametrize("case", [1, 2])
