@@ -14,7 +14,7 @@ import json
 import math
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -139,7 +139,7 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
     rng = np.random.default_rng(p.seed)
     timings, cycles, states = {}, {}, {}
     templates = clump_templates(scene)   # validates clump_disks before any long work
-    frictionless = _replace(mat, mu=0.0, wall_mu=0.0)
+    frictionless = replace(mat, mu=0.0, wall_mu=0.0)
     phase = resume["meta"]["phase"] if resume else None
     if resume:
         rng.bit_generator.state = resume["meta"]["rng"]
@@ -211,11 +211,6 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
     finish("equilibrium", e)
     return Sample(scene=scene, engine=e, equilibrium=e.get_state(), timings=timings,
                   cycles=cycles, states=states)
-
-
-def _replace(material, **changes):
-    from dataclasses import replace
-    return replace(material, **changes)
 
 
 def loading_rate(scene, inertial_number=None):
@@ -335,10 +330,9 @@ def run_biaxial(scene, out, progress=None, pictures=True, resume=False, checkpoi
         (out / "summary.json").unlink()       # a fresh run: "summary exists" means finished
     progress = progress or Progress()
     start = time.perf_counter()
-    checkpoint = Checkpoint(out / "checkpoint.npz", checkpoint_every_s)
-    saved = checkpoint.load() if resume else None
+    saved = Checkpoint(out / "checkpoint.npz").load() if resume else None
     if saved is not None and saved["meta"].get("scene") != scene.to_dict():
-        raise ValueError(f"{checkpoint.path} was written for another scene; "
+        raise ValueError(f"{out / 'checkpoint.npz'} was written for another scene; "
                          "rerun without --resume or with the same options")
     phase = saved["meta"]["phase"] if saved else None
     elapsed0 = saved["meta"].get("wall_time_s", 0.0) if saved else 0.0

@@ -8,6 +8,8 @@ freedom. A scene of disks compiles no clump code and allocates no clump fields
 update (`friction` template argument).
 """
 import math
+from dataclasses import replace
+
 import numpy as np
 import taichi as ti
 
@@ -160,7 +162,6 @@ class Engine:
 
     def set_friction(self, mu=None, wall_mu=None):
         """Change grain-grain and/or wall friction coefficients (e.g. after compaction)."""
-        from dataclasses import replace
         changes = {k: v for k, v in (("mu", mu), ("wall_mu", wall_mu)) if v is not None}
         self.material = replace(self.material, **changes)
         self._write_params()

@@ -130,26 +130,24 @@ def _resolve_colors(n, *, color, colors, orientation, cmap, clim, plain, disk_gr
 
 
 # --------------------------------------------------------------------------- geometry
-def _polygon_mesh(pts, z):
-    """(n, k, 2) polygon vertices -> PolyData of n k-gons at height z."""
+def _points3(pts, z):
+    """(n, k, 2) vertex loops -> (n k, 3) float32 points at height z, and their ids (n, k)."""
     n, k, _ = pts.shape
     p3 = np.empty((n * k, 3), dtype=np.float32)
     p3[:, :2] = pts.reshape(-1, 2)
     p3[:, 2] = z
-    faces = np.arange(n * k, dtype=np.int64).reshape(n, k)
+    return p3, np.arange(n * k, dtype=np.int64).reshape(n, k)
+
+
+def _polygon_mesh(pts, z):
+    """(n, k, 2) polygon vertices -> PolyData of n k-gons at height z."""
+    p3, faces = _points3(pts, z)
     return pv.PolyData.from_regular_faces(p3, faces)
 
 
 def _disk_polygons(xy, r, sides):
     """Regular ``sides``-gons with the area of the disks (vertex radius scaled up)."""
-    scale = np.sqrt(np.pi / (0.5 * sides * np.sin(2 * np.pi / sides)))
-    a = np.arange(sides) * (2 * np.pi / sides)
-    ca, sa = np.cos(a), np.sin(a)
-    rr = (r * scale)[:, None]
-    pts = np.empty((len(r), sides, 2))
-    pts[..., 0] = xy[:, 0, None] + rr * ca
-    pts[..., 1] = xy[:, 1, None] + rr * sa
-    return pts
+    return _ellipse_points(xy, r, r, np.zeros(len(r)), sides)
 
 
 def _ellipse_points(centre, A, B, angle, m):
@@ -168,10 +166,7 @@ def _ellipse_points(centre, A, B, angle, m):
 def _closed_lines(pts, z):
     """(n, k, 2) vertex loops -> PolyData of n closed polylines."""
     n, k, _ = pts.shape
-    p3 = np.empty((n * k, 3), dtype=np.float32)
-    p3[:, :2] = pts.reshape(-1, 2)
-    p3[:, 2] = z
-    ids = np.arange(n * k, dtype=np.int64).reshape(n, k)
+    p3, ids = _points3(pts, z)
     cells = np.hstack([np.full((n, 1), k + 1), ids, ids[:, :1]]).reshape(-1)
     return pv.PolyData(p3, lines=cells)
 
