@@ -112,8 +112,8 @@ def build_assembly(spec):
     if spec["scene"] == "disks":
         pk, dt, skin = disk_scene(spec["n"], spec.get("seed", 0), spec["phi"])
         pos, rad, vel = (np.asarray(pk[k], float) for k in ("pos", "radius", "vel"))
-        if spec.get("presort"):  # experiment: disks in grid-cell order (what LAMMPS's
-            # atom_modify sort does every 1000 steps); the packing itself is in random order
+        if spec.get("presort", True):  # disks in grid-cell order, as LAMMPS keeps its atoms
+            # (atom_modify sort, every 1000 steps); the packing file is in random order
             order = spatial_order(pos, 2 * rad.max() + skin, pk["box"])
             pos, rad, vel = pos[order], rad[order], vel[order]
         a = Assembly.disks(pos, rad, DENSITY, THICKNESS, v=vel)
@@ -160,7 +160,7 @@ def _profile(e, ti, steps):
     t0 = clock()
     for _ in range(steps):
         a = clock()
-        moved = e._kick_drift(e.pairs)
+        moved = e._kick_drift(e.pairs, False)
         ti.sync()
         b = clock()
         t["kick_drift"] += b - a

@@ -111,12 +111,20 @@ def _orientations(case, n, rng):
 
 
 def _confine(e, scene, phase, progress, start=None, on_chunk=None):
+    """Affine pre-compaction (if the scene asks) then servo walls to equilibrium."""
     p = scene.protocol
     speed = p.speed if p.equilibrium == "speed" else None
 
     def report(cycles, err, value):
         progress(phase, cycles, stress_error=err, criterion=value)
 
+    start = e.cycle if start is None else start
+    if p.affine_speed > 0:
+        diameter = 2 * float(e.size.to_numpy().mean())
+        protocol.compact_affinely(e, p.confinement, p.affine_speed / diameter,
+                                  max_cycles=p.max_cycles, start=start, on_chunk=on_chunk,
+                                  progress=lambda c, bulk, poro: progress(
+                                      f"{phase} (affine)", c, bulk_stress=bulk, porosity=poro))
     return protocol.confine(e, p.confinement, alpha=p.servo_alpha, max_speed=p.max_wall_speed,
                             approach_factor=p.approach_factor, tolerance=p.stress_tolerance, force_ratio=p.force_ratio,
                             speed=speed, max_cycles=p.max_cycles, progress=report,

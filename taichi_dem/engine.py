@@ -23,6 +23,13 @@ WALL_NAMES = ("left", "right", "bottom", "top")
 _INWARD = ((1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0))  # wall normal into the box
 
 
+# Taichi's CPU thread pool costs about 0.1 ms per parallel loop on the 2-core machine
+# this was tuned on (waking the workers), more than a loop over a few thousand disks does:
+# loops over fewer disks than these run serially (CPU only; measured in
+# benchmarks/README.md). Light: a few flops per disk; heavy: the contact loops.
+SERIAL_LIGHT, SERIAL_HEAVY = 20_000, 4_000
+
+
 class InstabilityError(RuntimeError):
     """The run blew up (non-finite state, excessive overlap); the message names the cause."""
 
@@ -60,6 +67,9 @@ class Engine:
         self.damped = numerics.damping > 0
         nb, nd = assembly.n_bodies, assembly.n_disks
         self.nb, self.nd = nb, nd
+        cpu = numerics.arch == "cpu"
+        self.serial_light = cpu and nd < SERIAL_LIGHT
+        self.serial_heavy = cpu and nd < SERIAL_HEAVY
         box = tuple(float(b) for b in box)
         if not (box[1] > box[0] and box[3] > box[2]):
             raise SceneError(f"box={box} must have xmax > xmin and ymax > ymin")
@@ -89,6 +99,8 @@ class Engine:
             self.p = ti.Vector.field(2, real, nd)
             self.body_start = ti.field(ti.i32, nb)
             self.body_count = ti.field(ti.i32, nb)
+            self.disk_f = ti.Vector.field(2, real, nd)   # force on each member, N
+            self.disk_t = ti.field(real, nd)             # its torque about the body centre, N m
         # walls
         self.wall_pos = ti.field(real, 4)
         self.wall_vel = ti.field(real, 4)
@@ -103,20 +115,23 @@ class Engine:
             self.wall_group_sum = ti.field(real, (nb, 4))
             self.wall_group_max = ti.field(real, (nb, 4))
         # parameters read by kernels (0-D fields, so changing them compiles nothing)
-        self.params = ti.field(real, 12)
+        self.params = ti.field(real, 14)
         self.moved = ti.field(ti.i32, ())
         self.health = ti.field(real, 2)   # [non-finite flag, largest overlap / radius]
 
         self._load_assembly(assembly)
         self.wall_pos.from_numpy(np.array(box, self.np_real))
         self.servo_alpha, self.max_wall_speed, self.approach_factor = 0.5, 0.05, 1.0
+        self.affine_rate = 0.0     # isotropic compaction strain rate of the affine field, 1/s
+        self._affine_shrink = 0.0  # affine strain since the last rebuild
+        rmax = float(assembly.disk_radius.max())
+        self.skin = numerics.skin * float(assembly.disk_radius.min())
+        self._reach = 2 * rmax + self.skin
         self._write_params()
         self.cycle = 0
         self.time = 0.0
         self.rebuilds = 0
 
-        rmax = float(assembly.disk_radius.max())
-        self.skin = numerics.skin * float(assembly.disk_radius.min())
         # cells at least 2 r_max + skin wide, and no more than about 4 per disk (sparse scenes)
         area = 1.5625 * (box[1] - box[0]) * (box[3] - box[2])
         cell = max(2 * rmax + self.skin, math.sqrt(area / (4 * nd + 64)))
@@ -149,8 +164,15 @@ class Engine:
     def _write_params(self):
         m, n = self.material, self.numerics
         values = [m.kn, m.kt, m.mu, m.wall_kn, m.wall_kt, m.wall_mu, n.damping, self.dt_value,
-                  m.thickness, self.servo_alpha, self.max_wall_speed, self.approach_factor]
+                  m.thickness, self.servo_alpha, self.max_wall_speed, self.approach_factor,
+                  self.affine_rate, self._verlet_half()]
         self.params.from_numpy(np.array(values, self.np_real))
+
+    def _verlet_half(self):
+        """Displacement (m) since the last rebuild that triggers the next one: half the
+        skin, less what the affine compaction has taken from it (pairs up to 2 r_max +
+        skin apart came closer by shrink * distance)."""
+        return 0.5 * (self.skin - self._affine_shrink * self._reach)
 
     @property
     def frictional(self):
@@ -184,9 +206,18 @@ class Engine:
         self.wall_servo[wall] = 1
         self.wall_target[wall] = stress
 
+    def set_affine_compaction(self, rate):
+        """Compact the whole box isotropically at strain rate `rate` (1/s, 0: off): body
+        centres and walls drift with the affine field -rate (x - box centre) on top of
+        their own motion, so a loose packing densifies everywhere at once instead of
+        being swept up by the walls. The walls follow the field, not their servo."""
+        self.affine_rate = float(rate)
+        self._write_params()
+
     def _new_pairs(self, capacity, group_capacity=16):
         return PairList(self.nd, capacity, self.real, self._cell_size, self._grid_cells,
-                        self.with_scale, self.clumped, self.nb, group_capacity)
+                        self.with_scale, self.clumped, self.nb, group_capacity,
+                        serial=(self.serial_light, self.serial_heavy))
 
     # ------------------------------------------------------------- neighbours
     @ti.func
@@ -205,6 +236,14 @@ class Engine:
         if ti.static(self.clumped):
             b = self.body[i]
         return b
+
+    def _disk_force_field(self):
+        """Per-disk force sums (N): the body forces themselves for a scene of disks."""
+        return self.disk_f if self.clumped else self.f
+
+    def _disk_torque_field(self):
+        """Per-disk torque sums about the body centre (N m)."""
+        return self.disk_t if self.clumped else self.torque
 
     def _disk_pos_field(self):
         return self.p if self.clumped else self.x
@@ -232,13 +271,23 @@ class Engine:
             self.pairs.load(*old)
         self.pairs.commit(pos)
         self.rebuilds += 1
+        if self._affine_shrink:
+            self._affine_shrink = 0.0
+            self._write_params()
 
     # ------------------------------------------------------------------ steps
     def step(self, n=1):
         """Advance `n` cycles."""
         every = self.numerics.update_every
+        affine = self.affine_rate != 0
         for _ in range(n):
-            if self._kick_drift(self.pairs):
+            if affine:
+                self._affine_shrink += self.affine_rate * self.dt_value
+                if self._verlet_half() < 0.25 * self.skin:
+                    self.rebuild()
+                else:
+                    self.params[13] = self._verlet_half()
+            if self._kick_drift(self.pairs, affine):
                 self.rebuild()
             self.cycle += 1
             self.time += self.dt_value
@@ -258,10 +307,18 @@ class Engine:
         return ti.cast(a > 0, self.real) - ti.cast(a < 0, self.real)
 
     @ti.kernel
-    def _kick_drift(self, pl: ti.template()) -> ti.i32:
+    def _kick_drift(self, pl: ti.template(), affine: ti.template()) -> ti.i32:
+        """Leapfrog update of bodies and walls; returns 1 if a disk moved far enough
+        since the last rebuild (half the skin, less the affine shrink) to need one."""
         dt = self.params[7]
         alpha = self.params[6]
-        for b in self.x:
+        rate = self.params[12]
+        half = self.params[13]
+        centre = 0.5 * ti.Vector([self.wall_pos[LEFT] + self.wall_pos[RIGHT],
+                                  self.wall_pos[BOTTOM] + self.wall_pos[TOP]])
+        self.moved[None] = 0
+        ti.loop_config(serialize=self.serial_light)
+        for b in range(self.nb):
             force = self.f[b]
             torque = self.torque[b]
             if ti.static(self.damped):
@@ -270,21 +327,34 @@ class Engine:
                 torque -= alpha * ti.abs(torque) * self._sign(self.w[b])
             self.v[b] += dt * force / self.mass[b]
             self.x[b] += dt * self.v[b]
+            if ti.static(affine):
+                self.x[b] -= dt * rate * (self.x[b] - centre)
             self.w[b] += dt * torque / self.inertia[b]
             self.angle[b] += dt * self.w[b]
+            if ti.static(not self.clumped):
+                self._check_moved(pl, b, affine, rate, centre, half)
         ti.loop_config(serialize=True)
         for wall in range(4):
-            if self.wall_servo[wall] == 1:
+            if ti.static(affine):
+                middle = centre[0] if wall < BOTTOM else centre[1]
+                self.wall_vel[wall] = -rate * (self.wall_pos[wall] - middle)
+            elif self.wall_servo[wall] == 1:
                 self.wall_vel[wall] = self._servo_velocity(wall, dt)
             self.wall_pos[wall] += dt * self.wall_vel[wall]
         if ti.static(self.clumped):
-            self._place_disks_func()
-        self.moved[None] = 0
-        half = 0.5 * self.skin
-        for i in range(self.nd):
-            if (self._pos(i) - pl.reference[i]).norm_sqr() > half * half:
-                self.moved[None] = 1
+            ti.loop_config(serialize=self.serial_light)
+            for i in range(self.nd):
+                self._place_disk(i)
+                self._check_moved(pl, i, affine, rate, centre, half)
         return self.moved[None]
+
+    @ti.func
+    def _check_moved(self, pl: ti.template(), i, affine: ti.template(), rate, centre, half):
+        """Flag a rebuild if disk i left its Verlet reference (moved with the affine field)."""
+        if ti.static(affine):
+            pl.reference[i] -= self.params[7] * rate * (pl.reference[i] - centre)
+        if (self._pos(i) - pl.reference[i]).norm_sqr() > half * half:
+            self.moved[None] = 1
 
     @ti.func
     def _wall_length(self, wall):
@@ -319,16 +389,16 @@ class Engine:
         return inward * speed
 
     @ti.func
-    def _place_disks_func(self):
-        for i in range(self.nd):
-            b = self.body[i]
-            c, s = ti.cos(self.angle[b]), ti.sin(self.angle[b])
-            o = self.offset[i]
-            self.p[i] = self.x[b] + ti.Vector([c * o[0] - s * o[1], s * o[0] + c * o[1]])
+    def _place_disk(self, i):
+        b = self.body[i]
+        c, s = ti.cos(self.angle[b]), ti.sin(self.angle[b])
+        o = self.offset[i]
+        self.p[i] = self.x[b] + ti.Vector([c * o[0] - s * o[1], s * o[0] + c * o[1]])
 
     @ti.kernel
     def _place_disks(self):
-        self._place_disks_func()
+        for i in range(self.nd):
+            self._place_disk(i)
 
     @ti.func
     def _surface_velocity(self, b, c):
@@ -352,15 +422,20 @@ class Engine:
 
     @ti.kernel
     def _forces(self, pl: ti.template(), friction: ti.template(), dt: float):
-        """Contact forces at the current positions; shear springs advance by `dt` (s)."""
+        """Contact forces at the current positions; shear springs advance by `dt` (s).
+
+        Three passes, no atomics on bodies: each disk sums its wall contacts and the
+        pairs it owns (lower index) and stores what each pair puts on its partner; each
+        disk then gathers those from its reverse list; clumps sum their members.
+        """
         kn, kt, mu = self.params[0], self.params[1], self.params[2]
         wkn, wkt, wmu = self.params[3], self.params[4], self.params[5]
-        for b in self.f:
-            self.f[b] = ti.Vector([0.0, 0.0])
-            self.torque[b] = 0.0
+        disk_f, disk_t = ti.static(self._disk_force_field(), self._disk_torque_field())
+        ti.loop_config(serialize=True)
         for wall in range(4):
             self.wall_force[wall] = 0.0
             self.wall_stiffness[wall] = 0.0
+        ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
             pi = self._pos(i)
             ri = self.radius[i]
@@ -373,6 +448,9 @@ class Engine:
                 d = self._pos(j) - pi
                 reach = ri + self.radius[j]
                 dist2 = d.norm_sqr()
+                slot = i * pl.capacity + k
+                force = ti.Vector([0.0, 0.0])
+                torque_j = 0.0
                 if dist2 < reach * reach:
                     dist = ti.sqrt(dist2)
                     n = d / dist
@@ -392,10 +470,11 @@ class Engine:
                         force += ft * t
                     fi -= force
                     ti_ -= cross2(c - xi, force)
-                    ti.atomic_add(self.f[bj], force)
-                    ti.atomic_add(self.torque[bj], cross2(c - self.x[bj], force))
+                    torque_j = cross2(c - self.x[bj], force)
                 elif ti.static(friction):
                     pl.shear[i, k] = 0.0
+                pl.pair_force[slot] = force
+                pl.pair_torque[slot] = torque_j
             for wall in ti.static(range(4)):
                 overlap = ri - self._wall_gap(pi, wall)
                 if overlap > 0:
@@ -418,8 +497,28 @@ class Engine:
                     ti.atomic_add(self.wall_stiffness[wall], wkn * scale)
                 elif ti.static(friction):
                     self.wall_shear[i, wall] = 0.0
-            ti.atomic_add(self.f[bi], fi)
-            ti.atomic_add(self.torque[bi], ti_)
+            disk_f[i] = fi
+            disk_t[i] = ti_
+        ti.loop_config(serialize=self.serial_light)
+        for j in range(self.nd):
+            fj = disk_f[j]
+            tj = disk_t[j]
+            for r in range(pl.rev_count[j]):
+                slot = pl.rev[j, r]
+                fj += pl.pair_force[slot]
+                tj += pl.pair_torque[slot]
+            disk_f[j] = fj
+            disk_t[j] = tj
+        if ti.static(self.clumped):
+            ti.loop_config(serialize=self.serial_light)
+            for b in range(self.nb):
+                fb = ti.Vector([0.0, 0.0])
+                tb = 0.0
+                for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
+                    fb += self.disk_f[i]
+                    tb += self.disk_t[i]
+                self.f[b] = fb
+                self.torque[b] = tb
 
     @ti.func
     def _pair_overlap(self, i, j):
@@ -429,12 +528,15 @@ class Engine:
     def _update_stiffness(self, pl: ti.template()):
         """Paper Eq. 1: member stiffness scale u_max / sum(u) over each grain contact
         (grain-grain and grain-wall)."""
+        ti.loop_config(serialize=self.serial_light)
         for g in pl.group_sum:
             pl.group_sum[g] = 0.0
             pl.group_max[g] = 0.0
+        ti.loop_config(serialize=self.serial_light)
         for b, wall in self.wall_group_sum:
             self.wall_group_sum[b, wall] = 0.0
             self.wall_group_max[b, wall] = 0.0
+        ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
             for k in range(pl.count[i]):
                 u = self._pair_overlap(i, pl.partner[i, k])
@@ -447,6 +549,7 @@ class Engine:
                 if u > 0:
                     ti.atomic_add(self.wall_group_sum[self.body[i], wall], u)
                     ti.atomic_max(self.wall_group_max[self.body[i], wall], u)
+        ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
             for k in range(pl.count[i]):
                 if self._pair_overlap(i, pl.partner[i, k]) > 0:
@@ -464,10 +567,12 @@ class Engine:
         equivalent radius of the smaller grain."""
         self.health[0] = 0.0
         self.health[1] = 0.0
-        for b in self.x:
+        ti.loop_config(serialize=self.serial_light)
+        for b in range(self.nb):
             s = self.x[b].sum() + self.v[b].sum() + self.w[b] + self.angle[b]
             if s != s or ti.abs(s) > 1e30:
                 self.health[0] = 1.0
+        ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
             for k in range(pl.count[i]):
                 j = pl.partner[i, k]
@@ -511,7 +616,8 @@ class Engine:
             state["group_capacity"] = np.array(self.pairs.group_capacity)
         state.update(cycle=np.array(self.cycle), time=np.array(self.time),
                      mu=np.array(self.material.mu), wall_mu=np.array(self.material.wall_mu),
-                     servo=np.array([self.servo_alpha, self.max_wall_speed, self.approach_factor]))
+                     servo=np.array([self.servo_alpha, self.max_wall_speed, self.approach_factor]),
+                     affine=np.array([self.affine_rate, self._affine_shrink]))
         return state
 
     def set_state(self, state):
@@ -535,4 +641,5 @@ class Engine:
         self.pairs.reference.from_numpy(state["pair_reference"])
         self.cycle, self.time = int(state["cycle"]), float(state["time"])
         self.servo_alpha, self.max_wall_speed, self.approach_factor = (float(v) for v in state["servo"])
+        self.affine_rate, self._affine_shrink = (float(v) for v in state.get("affine", (0.0, 0.0)))
         self.set_friction(mu=float(state["mu"]), wall_mu=float(state["wall_mu"]))

@@ -1,5 +1,10 @@
 """Broadphase: uniform grid and a half Verlet pair list with per-pair contact history.
 
+Each pair also stores the force (and torque) it puts on its partner, and every disk
+keeps the reverse list of the slots where it is the partner, so the force kernel sums
+a disk's forces by gathering: no atomics, and the same summation order on any number
+of threads.
+
 The grid is built at each rebuild by counting disks per cell, a prefix sum and an
 atomic scatter of disk ids. Cells are `2 r_max + skin` wide, so a 3x3 cell search finds
 every pair closer than `r_i + r_j + skin`. Pairs are stored on the lower index (`j > i`),
@@ -20,8 +25,9 @@ class PairList:
     """
 
     def __init__(self, n, capacity, real, cell_size, cells, with_scale, clumped,
-                 n_bodies=0, group_capacity=16):
+                 n_bodies=0, group_capacity=16, serial=(False, False)):
         self.n, self.capacity, self.real = n, capacity, real
+        self.serial_light, self.serial_heavy = serial   # run loops serially (see engine)
         self.n_bodies, self.group_capacity = n_bodies, group_capacity
         self.cell_size = cell_size
         self.cells = cells
@@ -41,6 +47,12 @@ class PairList:
             self.group_partner = ti.field(ti.i32, (n_bodies, group_capacity))
             self.group_sum = ti.field(real, n_bodies * group_capacity)
             self.group_max = ti.field(real, n_bodies * group_capacity)
+        # per slot i * capacity + k: force (N) and torque (N m) of the pair on partner j
+        self.pair_force = ti.Vector.field(2, real, n * capacity)
+        self.pair_torque = ti.field(real, n * capacity)
+        self.rev_count = ti.field(ti.i32, n)                 # slots naming this disk
+        self.rev = ti.field(ti.i32, (n, capacity))           # those slots, ascending
+        self.new_rev_count = ti.field(ti.i32, n)
         self.cell_count = ti.field(ti.i32, ncell)
         self.cell_start = ti.field(ti.i32, ncell)
         self.cell_fill = ti.field(ti.i32, ncell)
@@ -70,13 +82,16 @@ class PairList:
               origin: ti.types.vector(2, float), skin: float):
         """Bin disks, find pairs closer than r_i + r_j + skin, carry history. No commit."""
         nx, ny = ti.static(self.cells)
+        ti.loop_config(serialize=self.serial_light)
         for c in self.cell_count:
             self.cell_count[c] = 0
             self.cell_fill[c] = 0
+        ti.loop_config(serialize=self.serial_light)
         for i in range(self.n):
             cx, cy = self._cell(pos[i], origin)
             c = cx * ny + cy
             self.cell_of[i] = c
+            self.new_rev_count[i] = 0
             ti.atomic_add(self.cell_count[c], 1)
         ti.loop_config(serialize=True)
         for c in range(nx * ny):
@@ -84,11 +99,13 @@ class PairList:
                 self.cell_start[c] = 0
             else:
                 self.cell_start[c] = self.cell_start[c - 1] + self.cell_count[c - 1]
+        ti.loop_config(serialize=self.serial_light)
         for i in range(self.n):
             c = self.cell_of[i]
             slot = ti.atomic_add(self.cell_fill[c], 1)
             self.sorted_ids[self.cell_start[c] + slot] = i
         self.overflow[None] = 0
+        ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.n):
             cx, cy = self._cell(pos[i], origin)
             m = 0
@@ -125,6 +142,7 @@ class PairList:
             # carry shear history (and stiffness scale) of pairs already listed
             for a in range(m):
                 j = self.new_partner[i, a]
+                ti.atomic_add(self.new_rev_count[j], 1)
                 self.new_shear[i, a] = 0.0
                 if ti.static(self.with_scale):
                     self.new_scale[i, a] = 1.0
@@ -133,11 +151,45 @@ class PairList:
                         self.new_shear[i, a] = self.shear[i, b]
                         if ti.static(self.with_scale):
                             self.new_scale[i, a] = self.scale[i, b]
+        ti.loop_config(serialize=self.serial_light)
+        for i in range(self.n):   # the reverse lists must fit too
+            ti.atomic_max(self.most[None], self.new_rev_count[i])
+            if self.new_rev_count[i] > self.capacity:
+                self.overflow[None] = 1
+
+    @ti.kernel
+    def build_reverse(self):
+        """Reverse lists of the current pairs, each sorted (deterministic force sums)."""
+        ti.loop_config(serialize=self.serial_light)
+        for j in range(self.n):
+            self.rev_count[j] = 0
+        ti.loop_config(serialize=self.serial_light)
+        for i in range(self.n):
+            for a in range(self.count[i]):
+                j = self.partner[i, a]
+                r = ti.atomic_add(self.rev_count[j], 1)
+                if r < self.capacity:
+                    self.rev[j, r] = i * self.capacity + a
+                else:
+                    self.overflow[None] = 1
+        ti.loop_config(serialize=self.serial_light)
+        for j in range(self.n):
+            m = ti.min(self.rev_count[j], self.capacity)
+            for a in range(1, m):
+                key = self.rev[j, a]
+                b = a
+                while b > 0:
+                    if self.rev[j, b - 1] <= key:
+                        break
+                    self.rev[j, b] = self.rev[j, b - 1]
+                    b -= 1
+                self.rev[j, b] = key
 
     @ti.kernel
     def build_groups(self, body: ti.template(), body_start: ti.template(),
                      body_count: ti.template()):
         """Give every new pair the index of its grain contact (body pair) for Eq. 1."""
+        ti.loop_config(serialize=self.serial_heavy)
         for b in range(self.n_bodies):
             m = 0
             for i in range(body_start[b], body_start[b] + body_count[b]):
@@ -157,9 +209,14 @@ class PairList:
                     self.group[i, a] = b * self.group_capacity + ti.min(slot, self.group_capacity - 1)
             ti.atomic_max(self.most_groups[None], m)
 
-    @ti.kernel
-    def commit(self, pos: ti.template()):
+    def commit(self, pos):
         """Make the list built by `build` current and reset the displacement reference."""
+        self._commit(pos)
+        self.build_reverse()
+
+    @ti.kernel
+    def _commit(self, pos: ti.template()):
+        ti.loop_config(serialize=self.serial_light)
         for i in range(self.n):
             self.count[i] = self.new_count[i]
             self.reference[i] = pos[i]
@@ -191,3 +248,7 @@ class PairList:
             if scale is not None:
                 sc[:, :k] = scale[:, :k]
             self.scale.from_numpy(sc)
+        self.overflow[None] = 0
+        self.build_reverse()
+        if self.overflow[None]:
+            raise ValueError("pair list state: a disk is the partner of more pairs than the capacity")

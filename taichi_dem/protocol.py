@@ -3,6 +3,8 @@
 Each phase runs in chunks of cycles and checks its stopping criterion between chunks;
 a phase that does not converge within its cycle limit raises with what it reached.
 """
+import numpy as np
+
 from . import measure
 from .engine import LEFT, RIGHT, BOTTOM, TOP, WALL_NAMES
 
@@ -15,6 +17,41 @@ def stress_error(engine, target, walls=(LEFT, RIGHT, BOTTOM, TOP)):
     """Largest relative error |sigma_wall - target| / target over `walls`."""
     s = measure.wall_stress(engine)
     return max(abs(s[WALL_NAMES[w]] - target) for w in walls) / target
+
+
+def compact_affinely(engine, stress, rate, *, handover=0.5, max_cycles=1_000_000, chunk=100,
+                     progress=None, start=None, on_chunk=None):
+    """Shrink the box and the grain centres together (affine field, `rate` 1/s) until
+    the mean stress of the grain-grain contacts reaches `handover` x `stress` (Pa).
+    Returns the cycles run; 0 if the packing is that dense already (a resumed run
+    passes straight through). The servo walls then finish the confinement.
+
+    A loose packing (clumps just placed inside their disks: solid fraction 0.84 / a2)
+    compacts everywhere at once instead of being swept up by walls at their capped
+    speed. The bulk stress, not the wall stress, decides: right after the replacement
+    the walls carry a few clump tips that were pressed against them. Compacting too fast
+    jams the packing loose (a quench) and leaves the walls a long creep; see
+    docs/protocol_speed.md for the measured trade.
+    """
+    start = engine.cycle if start is None else start
+    begun = engine.cycle
+    try:
+        while True:
+            bulk = 0.5 * np.trace(measure.contact_stress(engine, include_walls=False)) / stress
+            if bulk >= handover:
+                return engine.cycle - begun
+            if engine.cycle - start >= max_cycles:
+                raise ConvergenceError(f"affine compaction did not reach {handover * stress:.3g} Pa "
+                                       f"in {max_cycles} cycles; raise protocol.max_cycles")
+            engine.set_affine_compaction(rate)
+            engine.step(chunk)
+            engine.set_affine_compaction(0.0)
+            if progress is not None:
+                progress(engine.cycle - start, bulk, measure.porosity(engine))
+            if on_chunk is not None:
+                on_chunk(start)
+    finally:
+        engine.set_affine_compaction(0.0)
 
 
 def confine(engine, stress, *, alpha=0.5, max_speed=0.05, approach_factor=1.0, tolerance=0.01,
