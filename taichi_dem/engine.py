@@ -424,9 +424,9 @@ class Engine:
     def _forces(self, pl: ti.template(), friction: ti.template(), dt: float):
         """Contact forces at the current positions; shear springs advance by `dt` (s).
 
-        Three passes, no atomics on bodies: each disk sums its wall contacts and the
-        pairs it owns (lower index) and stores what each pair puts on its partner; each
-        disk then gathers those from its reverse list; clumps sum their members.
+        Two passes, no atomics on bodies: each disk sums its wall contacts and the pairs
+        it owns (lower index) and stores what each pair puts on its partner; then each
+        body gathers those from the reverse lists of its disks.
         """
         kn, kt, mu = self.params[0], self.params[1], self.params[2]
         wkn, wkt, wmu = self.params[3], self.params[4], self.params[5]
@@ -473,8 +473,7 @@ class Engine:
                     torque_j = cross2(c - self.x[bj], force)
                 elif ti.static(friction):
                     pl.shear[i, k] = 0.0
-                pl.pair_force[slot] = force
-                pl.pair_torque[slot] = torque_j
+                pl.pair_load[slot] = ti.Vector([force[0], force[1], torque_j])
             for wall in ti.static(range(4)):
                 overlap = ri - self._wall_gap(pi, wall)
                 if overlap > 0:
@@ -499,26 +498,29 @@ class Engine:
                     self.wall_shear[i, wall] = 0.0
             disk_f[i] = fi
             disk_t[i] = ti_
-        ti.loop_config(serialize=self.serial_light)
-        for j in range(self.nd):
-            fj = disk_f[j]
-            tj = disk_t[j]
-            for r in range(pl.rev_count[j]):
-                slot = pl.rev[j, r]
-                fj += pl.pair_force[slot]
-                tj += pl.pair_torque[slot]
-            disk_f[j] = fj
-            disk_t[j] = tj
         if ti.static(self.clumped):
             ti.loop_config(serialize=self.serial_light)
             for b in range(self.nb):
-                fb = ti.Vector([0.0, 0.0])
-                tb = 0.0
+                load = ti.Vector([0.0, 0.0, 0.0])
                 for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
-                    fb += self.disk_f[i]
-                    tb += self.disk_t[i]
-                self.f[b] = fb
-                self.torque[b] = tb
+                    load += self._gathered(pl, i)
+                self.f[b] = ti.Vector([load[0], load[1]])
+                self.torque[b] = load[2]
+        else:
+            ti.loop_config(serialize=self.serial_light)
+            for j in range(self.nd):
+                load = self._gathered(pl, j)
+                self.f[j] = ti.Vector([load[0], load[1]])
+                self.torque[j] = load[2]
+
+    @ti.func
+    def _gathered(self, pl: ti.template(), j):
+        """Force (x, y) and torque on disk j: its own sums plus its reverse-list slots."""
+        disk_f, disk_t = ti.static(self._disk_force_field(), self._disk_torque_field())
+        load = ti.Vector([disk_f[j][0], disk_f[j][1], disk_t[j]])
+        for r in range(pl.rev_count[j]):
+            load += pl.pair_load[pl.rev[j, r]]
+        return load
 
     @ti.func
     def _pair_overlap(self, i, j):
@@ -529,13 +531,14 @@ class Engine:
         """Paper Eq. 1: member stiffness scale u_max / sum(u) over each grain contact
         (grain-grain and grain-wall)."""
         ti.loop_config(serialize=self.serial_light)
-        for g in pl.group_sum:
+        for g in range(self.nb * pl.group_capacity):
             pl.group_sum[g] = 0.0
             pl.group_max[g] = 0.0
         ti.loop_config(serialize=self.serial_light)
-        for b, wall in self.wall_group_sum:
-            self.wall_group_sum[b, wall] = 0.0
-            self.wall_group_max[b, wall] = 0.0
+        for b in range(self.nb):
+            for wall in ti.static(range(4)):
+                self.wall_group_sum[b, wall] = 0.0
+                self.wall_group_max[b, wall] = 0.0
         ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
             for k in range(pl.count[i]):

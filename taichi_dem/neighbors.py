@@ -47,9 +47,9 @@ class PairList:
             self.group_partner = ti.field(ti.i32, (n_bodies, group_capacity))
             self.group_sum = ti.field(real, n_bodies * group_capacity)
             self.group_max = ti.field(real, n_bodies * group_capacity)
-        # per slot i * capacity + k: force (N) and torque (N m) of the pair on partner j
-        self.pair_force = ti.Vector.field(2, real, n * capacity)
-        self.pair_torque = ti.field(real, n * capacity)
+        # per slot i * capacity + k: force (N, x and y) and torque (N m) of the pair on
+        # partner j, side by side so that the gather reads one cache line per slot
+        self.pair_load = ti.Vector.field(3, real, n * capacity)
         self.rev_count = ti.field(ti.i32, n)                 # slots naming this disk
         self.rev = ti.field(ti.i32, (n, capacity))           # those slots, ascending
         self.new_rev_count = ti.field(ti.i32, n)
@@ -83,7 +83,7 @@ class PairList:
         """Bin disks, find pairs closer than r_i + r_j + skin, carry history. No commit."""
         nx, ny = ti.static(self.cells)
         ti.loop_config(serialize=self.serial_light)
-        for c in self.cell_count:
+        for c in range(nx * ny):
             self.cell_count[c] = 0
             self.cell_fill[c] = 0
         ti.loop_config(serialize=self.serial_light)
