@@ -10,7 +10,8 @@ contact tables.
 
 Every configuration runs in its own subprocess (Taichi's precision and thread count are
 per process): the script re-invokes itself with `--one JSON` and reads back one
-`RESULT {...}` line. Configurations are run one at a time. Results are written after
+`RESULT {...}` line. Configurations run one at a time, or `--jobs` at once (then each
+cost is measured beside another run: compare costs within one run only). Results are written after
 every configuration (atomically) to OUT/speed_accuracy.json; with `--resume` the ones
 already there are not run again. At the end it writes the table into OUT/speed_accuracy.md
 (between the `<!-- table:begin -->` / `<!-- table:end -->` markers, creating the file if
@@ -30,7 +31,9 @@ import os
 import subprocess
 import sys
 import tempfile
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -335,7 +338,9 @@ def main(argv=None):
     ap.add_argument("--max-cycles", type=int, default=400_000, help="cycle limit of each phase")
     ap.add_argument("--full-strain", type=float, default=0.05,
                     help="strain of the full test for the peak friction angle (0: skip)")
-    ap.add_argument("--knobs", default="all")
+    ap.add_argument("--knobs", default="all", help="comma separated, run in this order")
+    ap.add_argument("--jobs", type=int, default=1,
+                    help="configurations run at once (each in its own process, --threads each)")
     ap.add_argument("--timeout", type=float, default=1800, help="seconds per configuration")
     ap.add_argument("--out", default="docs")
     ap.add_argument("--resume", action="store_true", help="keep results already in the JSON")
@@ -358,21 +363,31 @@ def main(argv=None):
     store = json.loads(store_path.read_text()) if args.resume and store_path.exists() else {}
     results = dict(store.get("results", {}))
     command = "python scripts/speed_accuracy.py " + " ".join(sys.argv[1:] if argv is None else argv)
-    named = {}
+    named, todo = {}, []
     for knob, (desc, ref, values) in knobs.items():
         named[knob] = (desc, ref, [(label, _key(spec, args.full_strain)) for label, spec in values])
-        if knob not in wanted:
-            continue
-        for label, spec in values:
+    for knob in wanted:                       # in the order asked for, each key once
+        for label, spec in knobs[knob][2]:
             key = _key(spec, args.full_strain)
-            if key in results and ("error" not in results[key] or not args.retry_errors):
-                continue
-            print(f"[{time.strftime('%H:%M:%S')}] {knob} = {label} ...", file=sys.stderr, flush=True)
-            results[key] = run_subprocess(spec, args.full_strain, args.timeout)
-            r = results[key]
-            print(f"    {'error: ' + r['error'] if 'error' in r else 'E2 %.4g Pa, porosity %.4f, %.1f s' % (r['E2'], r['porosity'], r['process_s'])}",
-                  file=sys.stderr, flush=True)
+            done = key in results and ("error" not in results[key] or not args.retry_errors)
+            if not done and key not in [k for k, _, _, _ in todo]:
+                todo.append((key, knob, label, spec))
+    lock = threading.Lock()
+
+    def run(task):
+        key, knob, label, spec = task
+        print(f"[{time.strftime('%H:%M:%S')}] {knob} = {label} ...", file=sys.stderr, flush=True)
+        r = run_subprocess(spec, args.full_strain, args.timeout)
+        print(f"    {knob} = {label}: " + ("error: " + r["error"] if "error" in r else
+              "E2 %.4g Pa, porosity %.4f, %.1f s" % (r["E2"], r["porosity"], r["process_s"])),
+              file=sys.stderr, flush=True)
+        with lock:
+            results[key] = r
             _write_atomic(store_path, json.dumps(dict(command=command, results=results), indent=1))
+
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        list(pool.map(run, todo))
+    named = {k: named[k] for k in wanted}
     rows = compare(named, results)
     _write_atomic(store_path, json.dumps(dict(command=command, results=results, rows=rows), indent=1))
     table = markdown_table(rows)

@@ -70,6 +70,7 @@ class Engine:
         cpu = numerics.arch == "cpu"
         self.serial_light = cpu and nd < SERIAL_LIGHT
         self.serial_heavy = cpu and nd < SERIAL_HEAVY
+        self.serial_bodies = cpu and nb < SERIAL_LIGHT
         box = tuple(float(b) for b in box)
         if not (box[1] > box[0] and box[3] > box[2]):
             raise SceneError(f"box={box} must have xmax > xmin and ymax > ymin")
@@ -99,6 +100,7 @@ class Engine:
             self.p = ti.Vector.field(2, real, nd)
             self.body_start = ti.field(ti.i32, nb)
             self.body_count = ti.field(ti.i32, nb)
+            self.rot = ti.Vector.field(2, real, nb)      # (cos, sin) of the body angle
             self.disk_f = ti.Vector.field(2, real, nd)   # force on each member, N
             self.disk_t = ti.field(real, nd)             # its torque about the body centre, N m
         # walls
@@ -317,7 +319,7 @@ class Engine:
         centre = 0.5 * ti.Vector([self.wall_pos[LEFT] + self.wall_pos[RIGHT],
                                   self.wall_pos[BOTTOM] + self.wall_pos[TOP]])
         self.moved[None] = 0
-        ti.loop_config(serialize=self.serial_light)
+        ti.loop_config(serialize=self.serial_bodies)
         for b in range(self.nb):
             force = self.f[b]
             torque = self.torque[b]
@@ -331,7 +333,9 @@ class Engine:
                 self.x[b] -= dt * rate * (self.x[b] - centre)
             self.w[b] += dt * torque / self.inertia[b]
             self.angle[b] += dt * self.w[b]
-            if ti.static(not self.clumped):
+            if ti.static(self.clumped):
+                self.rot[b] = ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])])
+            else:
                 self._check_moved(pl, b, affine, rate, centre, half)
         ti.loop_config(serialize=True)
         for wall in range(4):
@@ -391,12 +395,14 @@ class Engine:
     @ti.func
     def _place_disk(self, i):
         b = self.body[i]
-        c, s = ti.cos(self.angle[b]), ti.sin(self.angle[b])
+        c, s = self.rot[b][0], self.rot[b][1]
         o = self.offset[i]
         self.p[i] = self.x[b] + ti.Vector([c * o[0] - s * o[1], s * o[0] + c * o[1]])
 
     @ti.kernel
     def _place_disks(self):
+        for b in range(self.nb):
+            self.rot[b] = ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])])
         for i in range(self.nd):
             self._place_disk(i)
 
