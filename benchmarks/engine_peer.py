@@ -160,7 +160,7 @@ def _profile(e, ti, steps):
     t0 = clock()
     for _ in range(steps):
         a = clock()
-        moved = e._kick_drift(e.pairs, False)
+        moved = e._kick_drift(e.pairs, False, False)
         ti.sync()
         b = clock()
         t["kick_drift"] += b - a
@@ -176,7 +176,7 @@ def _profile(e, ti, steps):
             ti.sync()
             t["stiffness"] += clock() - b
         b = clock()
-        e._forces(e.pairs, e.frictional, e.dt_value)
+        e._forces(e.pairs, e.frictional, e.dt_value, True)
         ti.sync()
         t["forces"] += clock() - b
         if e.cycle % 256 == 0:

@@ -141,8 +141,9 @@ class Engine:
                             int(1.25 * (box[3] - box[2]) / cell) + 4)
         self._cell_size = cell
         self.pairs = self._new_pairs(pair_capacity)
+        self._pending = False   # pair forces not yet gathered into the bodies
         self.rebuild()
-        self._forces(self.pairs, self.frictional, 0.0)
+        self._forces(self.pairs, self.frictional, 0.0, True)
 
     # ------------------------------------------------------------------ set-up
     def _load_assembly(self, a):
@@ -255,6 +256,7 @@ class Engine:
 
     def rebuild(self):
         """Rebuild the grid and pair list, growing the capacity on overflow."""
+        self.finish_forces()    # pending pair forces live in the old list's slots
         origin = ti.Vector([self.wall_pos[LEFT] - self._cell_size,
                             self.wall_pos[BOTTOM] - self._cell_size])
         pos, body = self._disk_pos_field(), self._body_field()
@@ -279,9 +281,14 @@ class Engine:
 
     # ------------------------------------------------------------------ steps
     def step(self, n=1):
-        """Advance `n` cycles."""
+        """Advance `n` cycles. Forces, torques and wall sums are those of the final state.
+
+        For disks the gather of each cycle's pair forces is done by the next cycle's body
+        update (one parallel loop fewer per cycle) and by `finish_forces` at the end.
+        """
         every = self.numerics.update_every
         affine = self.affine_rate != 0
+        gather_later = not self.clumped
         for _ in range(n):
             if affine:
                 self._affine_shrink += self.affine_rate * self.dt_value
@@ -289,15 +296,25 @@ class Engine:
                     self.rebuild()
                 else:
                     self.params[13] = self._verlet_half()
-            if self._kick_drift(self.pairs, affine):
+            moved = self._kick_drift(self.pairs, affine, self._pending)
+            self._pending = False
+            if moved:
                 self.rebuild()
             self.cycle += 1
             self.time += self.dt_value
             if self.with_scale and self.cycle % every == 0:
                 self._update_stiffness(self.pairs)
-            self._forces(self.pairs, self.frictional, self.dt_value)
+            self._forces(self.pairs, self.frictional, self.dt_value, not gather_later)
+            self._pending = gather_later
             if self.cycle % 256 == 0:
                 self.check_health()
+        self.finish_forces()
+
+    def finish_forces(self):
+        """Add the partner sides of the last pair forces to the bodies if still pending."""
+        if self._pending:
+            self._gather(self.pairs)
+            self._pending = False
 
     def update_stiffness(self):
         """Apply the grain-level stiffness rule (paper Eq. 1) now."""
@@ -309,9 +326,11 @@ class Engine:
         return ti.cast(a > 0, self.real) - ti.cast(a < 0, self.real)
 
     @ti.kernel
-    def _kick_drift(self, pl: ti.template(), affine: ti.template()) -> ti.i32:
+    def _kick_drift(self, pl: ti.template(), affine: ti.template(),
+                    gather: ti.template()) -> ti.i32:
         """Leapfrog update of bodies and walls; returns 1 if a disk moved far enough
-        since the last rebuild (half the skin, less the affine shrink) to need one."""
+        since the last rebuild (half the skin, less the affine shrink) to need one.
+        gather: the body forces still lack their partner sides (disks): add them first."""
         dt = self.params[7]
         alpha = self.params[6]
         rate = self.params[12]
@@ -323,6 +342,10 @@ class Engine:
         for b in range(self.nb):
             force = self.f[b]
             torque = self.torque[b]
+            if ti.static(gather):
+                load = self._gathered(pl, b)
+                force = ti.Vector([load[0], load[1]])
+                torque = load[2]
             if ti.static(self.damped):
                 for d in ti.static(range(2)):
                     force[d] -= alpha * ti.abs(force[d]) * self._sign(self.v[b][d])
@@ -427,12 +450,14 @@ class Engine:
         return gap
 
     @ti.kernel
-    def _forces(self, pl: ti.template(), friction: ti.template(), dt: float):
+    def _forces(self, pl: ti.template(), friction: ti.template(), dt: float,
+                gather: ti.template()):
         """Contact forces at the current positions; shear springs advance by `dt` (s).
 
         Two passes, no atomics on bodies: each disk sums its wall contacts and the pairs
         it owns (lower index) and stores what each pair puts on its partner; then each
-        body gathers those from the reverse lists of its disks.
+        body gathers those from the reverse lists of its disks (pass 2, here if
+        `gather`, else left to the next body update or `finish_forces`).
         """
         kn, kt, mu = self.params[0], self.params[1], self.params[2]
         wkn, wkt, wmu = self.params[3], self.params[4], self.params[5]
@@ -504,6 +529,12 @@ class Engine:
                     self.wall_shear[i, wall] = 0.0
             disk_f[i] = fi
             disk_t[i] = ti_
+        if ti.static(gather):
+            self._gather_func(pl)
+
+    @ti.func
+    def _gather_func(self, pl: ti.template()):
+        """Pass 2: body forces and torques from their disks' sums and reverse lists."""
         if ti.static(self.clumped):
             ti.loop_config(serialize=self.serial_light)
             for b in range(self.nb):
@@ -518,6 +549,10 @@ class Engine:
                 load = self._gathered(pl, j)
                 self.f[j] = ti.Vector([load[0], load[1]])
                 self.torque[j] = load[2]
+
+    @ti.kernel
+    def _gather(self, pl: ti.template()):
+        self._gather_func(pl)
 
     @ti.func
     def _gathered(self, pl: ti.template(), j):
