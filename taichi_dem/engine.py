@@ -70,7 +70,6 @@ class Engine:
         cpu = numerics.arch == "cpu"
         self.serial_light = cpu and nd < SERIAL_LIGHT
         self.serial_heavy = cpu and nd < SERIAL_HEAVY
-        self.serial_bodies = cpu and nb < SERIAL_LIGHT
         box = tuple(float(b) for b in box)
         if not (box[1] > box[0] and box[3] > box[2]):
             raise SceneError(f"box={box} must have xmax > xmin and ymax > ymin")
@@ -283,12 +282,11 @@ class Engine:
     def step(self, n=1):
         """Advance `n` cycles. Forces, torques and wall sums are those of the final state.
 
-        For disks the gather of each cycle's pair forces is done by the next cycle's body
-        update (one parallel loop fewer per cycle) and by `finish_forces` at the end.
+        The gather of each cycle's pair forces is done by the next cycle's body update
+        (one parallel loop fewer per cycle) and by `finish_forces` at the end.
         """
         every = self.numerics.update_every
         affine = self.affine_rate != 0
-        gather_later = not self.clumped
         for _ in range(n):
             if affine:
                 self._affine_shrink += self.affine_rate * self.dt_value
@@ -304,8 +302,8 @@ class Engine:
             self.time += self.dt_value
             if self.with_scale and self.cycle % every == 0:
                 self._update_stiffness(self.pairs)
-            self._forces(self.pairs, self.frictional, self.dt_value, not gather_later)
-            self._pending = gather_later
+            self._forces(self.pairs, self.frictional, self.dt_value, False)
+            self._pending = True
             if self.cycle % 256 == 0:
                 self.check_health()
         self.finish_forces()
@@ -330,7 +328,8 @@ class Engine:
                     gather: ti.template()) -> ti.i32:
         """Leapfrog update of bodies and walls; returns 1 if a disk moved far enough
         since the last rebuild (half the skin, less the affine shrink) to need one.
-        gather: the body forces still lack their partner sides (disks): add them first."""
+        gather: the body forces still lack their partner sides: add them first. Clumps
+        place their members and check their displacement in the same body loop."""
         dt = self.params[7]
         alpha = self.params[6]
         rate = self.params[12]
@@ -338,12 +337,12 @@ class Engine:
         centre = 0.5 * ti.Vector([self.wall_pos[LEFT] + self.wall_pos[RIGHT],
                                   self.wall_pos[BOTTOM] + self.wall_pos[TOP]])
         self.moved[None] = 0
-        ti.loop_config(serialize=self.serial_bodies)
+        ti.loop_config(serialize=self.serial_light)
         for b in range(self.nb):
             force = self.f[b]
             torque = self.torque[b]
             if ti.static(gather):
-                load = self._gathered(pl, b)
+                load = self._body_load(pl, b)
                 force = ti.Vector([load[0], load[1]])
                 torque = load[2]
             if ti.static(self.damped):
@@ -358,6 +357,9 @@ class Engine:
             self.angle[b] += dt * self.w[b]
             if ti.static(self.clumped):
                 self.rot[b] = ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])])
+                for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
+                    self._place_disk(i)
+                    self._check_moved(pl, i, affine, rate, centre, half)
             else:
                 self._check_moved(pl, b, affine, rate, centre, half)
         ti.loop_config(serialize=True)
@@ -368,11 +370,6 @@ class Engine:
             elif self.wall_servo[wall] == 1:
                 self.wall_vel[wall] = self._servo_velocity(wall, dt)
             self.wall_pos[wall] += dt * self.wall_vel[wall]
-        if ti.static(self.clumped):
-            ti.loop_config(serialize=self.serial_light)
-            for i in range(self.nd):
-                self._place_disk(i)
-                self._check_moved(pl, i, affine, rate, centre, half)
         return self.moved[None]
 
     @ti.func
@@ -535,20 +532,22 @@ class Engine:
     @ti.func
     def _gather_func(self, pl: ti.template()):
         """Pass 2: body forces and torques from their disks' sums and reverse lists."""
+        ti.loop_config(serialize=self.serial_light)
+        for b in range(self.nb):
+            load = self._body_load(pl, b)
+            self.f[b] = ti.Vector([load[0], load[1]])
+            self.torque[b] = load[2]
+
+    @ti.func
+    def _body_load(self, pl: ti.template(), b):
+        """Force (x, y) and torque on body b from its disks' gathered loads."""
+        load = ti.Vector([0.0, 0.0, 0.0])
         if ti.static(self.clumped):
-            ti.loop_config(serialize=self.serial_light)
-            for b in range(self.nb):
-                load = ti.Vector([0.0, 0.0, 0.0])
-                for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
-                    load += self._gathered(pl, i)
-                self.f[b] = ti.Vector([load[0], load[1]])
-                self.torque[b] = load[2]
+            for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
+                load += self._gathered(pl, i)
         else:
-            ti.loop_config(serialize=self.serial_light)
-            for j in range(self.nd):
-                load = self._gathered(pl, j)
-                self.f[j] = ti.Vector([load[0], load[1]])
-                self.torque[j] = load[2]
+            load = self._gathered(pl, b)
+        return load
 
     @ti.kernel
     def _gather(self, pl: ti.template()):
