@@ -23,6 +23,7 @@ _OPTIONS = {
     "rate": ("protocol", "strain_rate", float),
     "inertial_number": ("protocol", "inertial_number", float),
     "equilibrium": ("protocol", "equilibrium", str),
+    "affine_speed": ("protocol", "affine_speed", float),
     "update_every": ("numerics", "update_every", int),
     "safety": ("numerics", "safety", float),
     "damping": ("numerics", "damping", float),

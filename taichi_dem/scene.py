@@ -110,9 +110,10 @@ class Protocol:
     max_wall_speed: float = _spec(0.2, 0, 100.0, open_lo=True, doc="servo wall speed cap, m/s")
     approach_factor: float = _spec(5.0, 1.0, 100.0,
                                    doc="speed cap factor for a servo wall that no grain touches")
-    affine_speed: float = _spec(0.05, 0, 100.0,
+    affine_speed: float = _spec(0.0, 0, 100.0,
                                 doc="approach speed of grains one mean diameter apart in the affine "
-                                    "pre-compaction of each confinement phase, m/s (0: walls only)")
+                                    "pre-compaction of each confinement phase, m/s (0: walls only, "
+                                    "as the paper; 0.05: about 2x faster, porosity +0.005-0.012)")
     stress_tolerance: float = _spec(0.01, 0, 0.5, open_lo=True, doc="relative wall stress error at equilibrium")
     equilibrium: str = _spec("force_ratio", kind=str, choices=("force_ratio", "speed"),
                              doc="equilibrium criterion")

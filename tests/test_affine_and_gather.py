@@ -1,6 +1,4 @@
 """Affine compaction field and the gathered (atomic-free) force sums."""
-import json
-import math
 import subprocess
 import sys
 from pathlib import Path

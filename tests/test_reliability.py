@@ -36,6 +36,7 @@ R = 1e-3
     ({"numerics": {"safety": "fast"}}, "numerics.safety"),
     ({"protocol": {"aspect": 0.0}}, "protocol.aspect"),
     ({"protocol": {"confinement": float("nan")}}, "protocol.confinement"),
+    ({"protocol": {"affine_speed": -0.1}}, "protocol.affine_speed"),
 ])
 def test_bad_scene_values_name_the_parameter(data, name):
     with pytest.raises(SceneError, match=name.replace(".", r"\.")):
