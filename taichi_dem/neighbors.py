@@ -129,16 +129,8 @@ class PairList:
             ti.atomic_max(self.most[None], m)
             m = ti.min(m, self.capacity)
             self.new_count[i] = m
-            # insertion sort by partner index: a deterministic order for the force sums
-            for a in range(1, m):
-                key = self.new_partner[i, a]
-                b = a
-                while b > 0:
-                    if self.new_partner[i, b - 1] <= key:
-                        break
-                    self.new_partner[i, b] = self.new_partner[i, b - 1]
-                    b -= 1
-                self.new_partner[i, b] = key
+            # sorted by partner index: a deterministic order for the force sums
+            self._sort_row(self.new_partner, i, m)
             # carry shear history (and stiffness scale) of pairs already listed
             for a in range(m):
                 j = self.new_partner[i, a]
@@ -174,16 +166,20 @@ class PairList:
                     self.overflow[None] = 1
         ti.loop_config(serialize=self.serial_light)
         for j in range(self.n):
-            m = ti.min(self.rev_count[j], self.capacity)
-            for a in range(1, m):
-                key = self.rev[j, a]
-                b = a
-                while b > 0:
-                    if self.rev[j, b - 1] <= key:
-                        break
-                    self.rev[j, b] = self.rev[j, b - 1]
-                    b -= 1
-                self.rev[j, b] = key
+            self._sort_row(self.rev, j, ti.min(self.rev_count[j], self.capacity))
+
+    @ti.func
+    def _sort_row(self, table: ti.template(), i, m):
+        """Insertion sort of table[i, 0:m] in place, ascending (rows are a few entries)."""
+        for a in range(1, m):
+            key = table[i, a]
+            b = a
+            while b > 0:
+                if table[i, b - 1] <= key:
+                    break
+                table[i, b] = table[i, b - 1]
+                b -= 1
+            table[i, b] = key
 
     @ti.kernel
     def build_groups(self, body: ti.template(), body_start: ti.template(),

@@ -35,6 +35,7 @@ def compact_affinely(engine, stress, rate, *, handover=0.5, max_cycles=1_000_000
     """
     start = engine.cycle if start is None else start
     begun = engine.cycle
+    engine.set_affine_compaction(rate)
     try:
         while True:
             bulk = 0.5 * np.trace(measure.contact_stress(engine, include_walls=False)) / stress
@@ -43,9 +44,7 @@ def compact_affinely(engine, stress, rate, *, handover=0.5, max_cycles=1_000_000
             if engine.cycle - start >= max_cycles:
                 raise ConvergenceError(f"affine compaction did not reach {handover * stress:.3g} Pa "
                                        f"in {max_cycles} cycles; raise protocol.max_cycles")
-            engine.set_affine_compaction(rate)
             engine.step(chunk)
-            engine.set_affine_compaction(0.0)
             if progress is not None:
                 progress(engine.cycle - start, bulk, measure.porosity(engine))
             if on_chunk is not None:

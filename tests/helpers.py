@@ -1,7 +1,13 @@
 """Shared set-ups for the engine tests: small compacted packings."""
 import numpy as np
 
-from taichi_dem import Assembly, Engine, Material, Numerics, generate, protocol
+from taichi_dem import Assembly, Engine, Material, Numerics, generate, measure, protocol
+
+
+def contact_set(e):
+    """Set of (i, j) member-disk pairs the engine has in contact."""
+    pc = measure.pair_contacts(e)
+    return set(zip(pc["i"].tolist(), pc["j"].tolist()))
 
 
 def brute_force_pairs(pos, radius, body=None, reach=0.0):

@@ -7,14 +7,9 @@ import numpy as np
 
 from taichi_dem import Assembly, Engine, Material, Numerics, generate, protocol
 from taichi_dem import measure
-from helpers import brute_force_pairs
+from helpers import brute_force_pairs, contact_set
 
 R = 1e-3
-
-
-def contact_set(e):
-    pc = measure.pair_contacts(e)
-    return set(zip(pc["i"].tolist(), pc["j"].tolist()))
 
 
 def test_affine_field_scales_a_gas_exactly():

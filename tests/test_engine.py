@@ -5,15 +5,10 @@ import pytest
 
 from taichi_dem import Assembly, Engine, Material, Numerics, LEFT, RIGHT, BOTTOM, TOP
 from taichi_dem import measure
-from helpers import brute_force_pairs, compacted_disks
+from helpers import brute_force_pairs, compacted_disks, contact_set
 
 R = 1e-3
 KN = 1.5e7
-
-
-def contact_set(e):
-    pc = measure.pair_contacts(e)
-    return set(zip(pc["i"].tolist(), pc["j"].tolist()))
 
 
 def test_head_on_collision_duration_and_restitution():
