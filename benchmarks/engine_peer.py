@@ -152,41 +152,35 @@ def _init_taichi(spec):
 
 
 def _profile(e, ti, steps):
-    """Wall time per phase of Engine.step (synchronised Python timers), seconds/step."""
-    every = e.numerics.update_every
-    t = dict(kick_drift=0.0, rebuild=0.0, stiffness=0.0, forces=0.0, health=0.0)
+    """Wall time per cycle (s, synchronised Python timers): "step", `Engine.step(steps)`
+    at the engine's own cycles per launch; "one_cycle", one-cycle launches (`_launch(1)`,
+    rebuilds included); "forces", the contact-force pass launched alone on the same
+    state (`_forces`, no gather); "body_update" = one_cycle - forces (body update and
+    gather, walls, the launch's bookkeeping)."""
     clock = time.perf_counter
+    out = {}
+    e._launch(1)   # compiles the one-cycle launch
+    ti.sync()
+    t0 = clock()
+    e.step(steps)
+    ti.sync()
+    out["step"] = (clock() - t0) / steps
+    t0 = clock()
+    for _ in range(steps):
+        e._launch(1)
+        ti.sync()
+    out["one_cycle"] = (clock() - t0) / steps
+    e.finish_forces()
+    e._forces(e.pairs, e.frictional, e.dt_value, False)   # compiles
     ti.sync()
     t0 = clock()
     for _ in range(steps):
-        a = clock()
-        moved = e._kick_drift(e.pairs, False, False)
+        e._forces(e.pairs, e.frictional, e.dt_value, False)
         ti.sync()
-        b = clock()
-        t["kick_drift"] += b - a
-        if moved:
-            e.rebuild()
-            ti.sync()
-            t["rebuild"] += clock() - b
-        e.cycle += 1
-        e.time += e.dt_value
-        if e.with_scale and e.cycle % every == 0:
-            b = clock()
-            e._update_stiffness(e.pairs)
-            ti.sync()
-            t["stiffness"] += clock() - b
-        b = clock()
-        e._forces(e.pairs, e.frictional, e.dt_value, True)
-        ti.sync()
-        t["forces"] += clock() - b
-        if e.cycle % 256 == 0:
-            b = clock()
-            e.check_health()
-            t["health"] += clock() - b
-    total = clock() - t0
-    out = {k: v / steps for k, v in t.items()}
-    out["total"] = total / steps
-    out["python_other"] = out["total"] - sum(v for k, v in out.items() if k != "total")
+    out["forces"] = (clock() - t0) / steps
+    e._pending = True
+    e.finish_forces()
+    out["body_update"] = out["one_cycle"] - out["forces"]
     return out
 
 

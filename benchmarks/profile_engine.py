@@ -5,17 +5,16 @@
 
 Two processes per configuration (Taichi's runtime is per process):
 
-1. Python timers: ``Engine.step`` unrolled (``_kick_drift``, ``rebuild`` when the list is
-   stale, ``_forces``, ``check_health`` every 256 cycles), ``ti.sync()`` after each
-   kernel. "python other" is the loop's own bookkeeping. The launch cost of an empty
-   kernel is measured in the same process. Best (lowest total) of ``--repeat`` processes.
+1. Python timers (``engine_peer._profile``): ``Engine.step`` per cycle at the engine's own
+   cycles per launch; one-cycle launches, each synchronised; the contact-force pass
+   launched alone; their difference, the body update with the gather. The launch cost of
+   an empty kernel is measured in the same process. Best (lowest step) of ``--repeat``.
 2. Taichi's kernel profiler (``ti.init(kernel_profiler=True)``, done before the Engine is
    built, with ``taichi_dem.runtime._current`` set so the Engine keeps that runtime):
-   time per offloaded task of each kernel (``_forces_..._kernel_3_range_for`` is the
-   contact loop, ``kernel_1`` zeroes the forces, ``kernel_2`` the wall sums;
-   ``_kick_drift_..._kernel_1`` is the body update, ``kernel_3`` the Verlet displacement
-   check, ``serial`` tasks are the wall loop and flags). The profiler adds its own
-   overhead per task, so read its numbers as shares, the Python timers as totals.
+   time per offloaded task of each kernel (``_cycles_..._range_for`` tasks are, per
+   unrolled cycle, the body update and the contact loop; ``serial`` tasks are the wall
+   loop and flags). The profiler adds its own overhead per task, so read its numbers as
+   shares, the Python timers as totals.
 """
 from __future__ import annotations
 
@@ -51,7 +50,7 @@ def main(argv=None):
                 spec = dict(scene="disks", n=n, phi=default_phi(n), threads=t, precision=p,
                             steps=steps, warmup=100, profile=True, profile_steps=steps)
                 best = min((run_worker(spec) for _ in range(a.repeat)),
-                           key=lambda r: r["profile_s_per_step"]["total"])
+                           key=lambda r: r["profile_s_per_step"]["step"])
                 kp = run_worker(dict(spec, profile=False, kernel_profiler=True))
                 out.append(dict(n=n, threads=t, precision=p, steps=steps,
                                 timed_disk_steps_per_s=best["disk_steps_per_s"],
@@ -64,12 +63,12 @@ def main(argv=None):
         return out
     for o in out:
         ph = o["phases_us"]
-        tot = ph["total"]
+        tot = ph["one_cycle"]
         print(f"\n## {o['n']:,} disks, {o['threads']} threads, {o['precision']} "
               f"({o['steps']} steps; timed window {o['timed_disk_steps_per_s'] / 1e6:.2f} M disk-steps/s)")
-        print("| phase | us/step | share | ns per disk |")
+        print("| phase | us/step | share of one_cycle | ns per disk |")
         print("|---|---|---|---|")
-        for k in ("kick_drift", "forces", "rebuild", "health", "python_other", "total"):
+        for k in ("step", "one_cycle", "body_update", "forces"):
             print(f"| {k} | {ph[k]:.1f} | {100 * ph[k] / tot:.0f} % | {1e3 * ph[k] / o['n']:.2f} |")
         print(f"\nempty kernel launch: {o['empty_kernel_us']:.1f} us")
         print("\n| kernel task (kernel profiler) | us/step |")

@@ -16,7 +16,7 @@ import taichi as ti
 from . import runtime
 from .contact_law import tangent, cross2, normal_force, tangential_force
 from .neighbors import PairList
-from .scene import Material, Numerics, SceneError
+from .scene import Material, Numerics, SceneError, validate
 
 LEFT, RIGHT, BOTTOM, TOP = range(4)
 WALL_NAMES = ("left", "right", "bottom", "top")
@@ -28,6 +28,11 @@ _INWARD = ((1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0))  # wall normal into
 # loops over fewer disks than these run serially (CPU only; measured in
 # benchmarks/README.md). Light: a few flops per disk; heavy: the contact loops.
 SERIAL_LIGHT, SERIAL_HEAVY = 20_000, 4_000
+# Default cycles per `_cycles` launch for scenes of at least UNROLL_MIN_DISKS disks (one
+# below): each extra cycle is one more unrolled copy of the cycle's loops, faster (2,000
+# disks: 1 -> 2 cycles +12 %; 20,000: +4 %) but a longer first compile (0.5 -> 3.3 s; 4
+# cycles 10 s). Measured in benchmarks/README.md.
+CYCLES_PER_LAUNCH, UNROLL_MIN_DISKS = 2, 1_000
 
 
 class InstabilityError(RuntimeError):
@@ -57,6 +62,8 @@ class Engine:
 
     def __init__(self, assembly, box, material=Material(), numerics=Numerics(),
                  pair_capacity=12, allow_unstable_dt=False):
+        validate(material, "material.")
+        validate(numerics, "numerics.")
         runtime.init(numerics.arch, numerics.precision, numerics.threads)
         self.real = real = runtime.real_type(numerics.precision)
         self.np_real = np.float64 if numerics.precision == "float64" else np.float32
@@ -70,6 +77,8 @@ class Engine:
         cpu = numerics.arch == "cpu"
         self.serial_light = cpu and nd < SERIAL_LIGHT
         self.serial_heavy = cpu and nd < SERIAL_HEAVY
+        self.cycles_per_launch = numerics.cycles_per_launch or \
+            (CYCLES_PER_LAUNCH if nd >= UNROLL_MIN_DISKS else 1)
         box = tuple(float(b) for b in box)
         if not (box[1] > box[0] and box[3] > box[2]):
             raise SceneError(f"box={box} must have xmax > xmin and ymax > ymin")
@@ -117,7 +126,9 @@ class Engine:
             self.wall_group_max = ti.field(real, (nb, 4))
         # parameters read by kernels (0-D fields, so changing them compiles nothing)
         self.params = ti.field(real, 14)
-        self.moved = ti.field(ti.i32, ())
+        self.moved = ti.field(ti.i32, ())   # a disk needs a rebuild
+        self.stop = ti.field(ti.i32, ())    # `_cycles` stopped for a rebuild
+        self.done = ti.field(ti.i32, ())    # body updates `_cycles` did
         self.health = ti.field(real, 2)   # [non-finite flag, largest overlap / radius]
 
         self._load_assembly(assembly)
@@ -282,31 +293,44 @@ class Engine:
     def step(self, n=1):
         """Advance `n` cycles. Forces, torques and wall sums are those of the final state.
 
-        The gather of each cycle's pair forces is done by the next cycle's body update
-        (one parallel loop fewer per cycle) and by `finish_forces` at the end.
+        Each launch of `_cycles` runs whole cycles (body update, stiffness update, contact
+        forces): `cycles_per_launch` of them where nothing needs Python in between, else
+        one. The gather of each cycle's pair forces is done by the next cycle's body
+        update and by `finish_forces` at the end.
         """
-        every = self.numerics.update_every
-        affine = self.affine_rate != 0
-        for _ in range(n):
-            if affine:
-                self._affine_shrink += self.affine_rate * self.dt_value
-                if self._verlet_half() < 0.25 * self.skin:
-                    self.rebuild()
-                else:
-                    self.params[13] = self._verlet_half()
-            moved = self._kick_drift(self.pairs, affine, self._pending)
-            self._pending = False
-            if moved:
-                self.rebuild()
-            self.cycle += 1
-            self.time += self.dt_value
-            if self.with_scale and self.cycle % every == 0:
-                self._update_stiffness(self.pairs)
-            self._forces(self.pairs, self.frictional, self.dt_value, False)
-            self._pending = True
+        end = self.cycle + n
+        while self.cycle < end:
+            self._launch(min(end - self.cycle, 256 - self.cycle % 256))
             if self.cycle % 256 == 0:
                 self.check_health()
         self.finish_forces()
+
+    def _launch(self, left):
+        """One `_cycles` launch of at most `left` cycles; rebuilds if a disk needs it."""
+        affine = self.affine_rate != 0
+        if affine:
+            self._affine_shrink += self.affine_rate * self.dt_value
+            if self._verlet_half() < 0.25 * self.skin:
+                self.rebuild()
+            else:
+                self.params[13] = self._verlet_half()
+        every, k = self.numerics.update_every, self.cycles_per_launch
+        if affine or left < k or (self.with_scale and
+                                  (self.cycle + k) // every != self.cycle // every):
+            k = 1
+        stiffness = self.with_scale and (self.cycle + 1) % every == 0
+        out = self._cycles(self.pairs, self.frictional, self._pending, affine, stiffness, k)
+        done, stopped = divmod(out, 2)
+        for _ in range(done):
+            self.cycle += 1
+            self.time += self.dt_value
+        self._pending = not stopped
+        if stopped:   # the last body update needs a rebuild before its forces
+            self.rebuild()
+            if stiffness:
+                self._update_stiffness(self.pairs)
+            self._forces(self.pairs, self.frictional, self.dt_value, False)
+            self._pending = True
 
     def finish_forces(self):
         """Add the partner sides of the last pair forces to the bodies if still pending."""
@@ -324,53 +348,75 @@ class Engine:
         return ti.cast(a > 0, self.real) - ti.cast(a < 0, self.real)
 
     @ti.kernel
-    def _kick_drift(self, pl: ti.template(), affine: ti.template(),
-                    gather: ti.template()) -> ti.i32:
-        """Leapfrog update of bodies and walls; returns 1 if a disk moved far enough
-        since the last rebuild (half the skin, less the affine shrink) to need one.
-        gather: the body forces still lack their partner sides: add them first. Clumps
-        place their members and check their displacement in the same body loop."""
+    def _cycles(self, pl: ti.template(), friction: ti.template(), gather: ti.template(),
+                affine: ti.template(), stiffness: ti.template(), n: ti.template()) -> ti.i32:
+        """Up to `n` whole cycles in one launch (Taichi's CPU workers stay awake between
+        its loops, and Python's launch cost is paid once): body update, the Eq. 1
+        stiffness update if `stiffness` (n = 1), contact forces. gather: the first body
+        update must add the partner sides of the last forces. Stops after a body update
+        that needs a rebuild, before its forces. Returns 2 * (body updates done) + 1 if
+        it stopped for a rebuild."""
+        self.moved[None] = 0
+        self.stop[None] = 0
+        self.done[None] = 0
+        for c in ti.static(range(n)):
+            self._update_bodies(pl, affine, gather or c > 0)
+            if ti.static(stiffness):
+                self._stiffness_func(pl)
+            self._contact_forces(pl, friction, self.params[7])
+        return 2 * self.done[None] + self.stop[None]
+
+    @ti.func
+    def _update_bodies(self, pl: ti.template(), affine: ti.template(), gather: ti.template()):
+        """Leapfrog update of bodies and walls, unless `stop` is set; counts itself in
+        `done` and sets `stop` if a disk moved far enough since the last rebuild (half
+        the skin, less the affine shrink) to need one. gather: the body forces still
+        lack their partner sides: add them first. Clumps place their members and check
+        their displacement in the same body loop."""
         dt = self.params[7]
         alpha = self.params[6]
         rate = self.params[12]
         half = self.params[13]
         centre = 0.5 * ti.Vector([self.wall_pos[LEFT] + self.wall_pos[RIGHT],
                                   self.wall_pos[BOTTOM] + self.wall_pos[TOP]])
-        self.moved[None] = 0
         ti.loop_config(serialize=self.serial_light)
         for b in range(self.nb):
-            force = self.f[b]
-            torque = self.torque[b]
-            if ti.static(gather):
-                load = self._body_load(pl, b)
-                force = ti.Vector([load[0], load[1]])
-                torque = load[2]
-            if ti.static(self.damped):
-                for d in ti.static(range(2)):
-                    force[d] -= alpha * ti.abs(force[d]) * self._sign(self.v[b][d])
-                torque -= alpha * ti.abs(torque) * self._sign(self.w[b])
-            self.v[b] += dt * force / self.mass[b]
-            self.x[b] += dt * self.v[b]
-            if ti.static(affine):
-                self.x[b] -= dt * rate * (self.x[b] - centre)
-            self.w[b] += dt * torque / self.inertia[b]
-            self.angle[b] += dt * self.w[b]
-            if ti.static(self.clumped):
-                self.rot[b] = ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])])
-                for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
-                    self._place_disk(i)
-                    self._check_moved(pl, i, affine, rate, centre, half)
-            else:
-                self._check_moved(pl, b, affine, rate, centre, half)
+            if self.stop[None] == 0:
+                force = self.f[b]
+                torque = self.torque[b]
+                if ti.static(gather):
+                    load = self._body_load(pl, b)
+                    force = ti.Vector([load[0], load[1]])
+                    torque = load[2]
+                if ti.static(self.damped):
+                    for d in ti.static(range(2)):
+                        force[d] -= alpha * ti.abs(force[d]) * self._sign(self.v[b][d])
+                    torque -= alpha * ti.abs(torque) * self._sign(self.w[b])
+                self.v[b] += dt * force / self.mass[b]
+                self.x[b] += dt * self.v[b]
+                if ti.static(affine):
+                    self.x[b] -= dt * rate * (self.x[b] - centre)
+                self.w[b] += dt * torque / self.inertia[b]
+                self.angle[b] += dt * self.w[b]
+                if ti.static(self.clumped):
+                    self.rot[b] = ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])])
+                    for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
+                        self._place_disk(i)
+                        self._check_moved(pl, i, affine, rate, centre, half)
+                else:
+                    self._check_moved(pl, b, affine, rate, centre, half)
         ti.loop_config(serialize=True)
         for wall in range(4):
-            if ti.static(affine):
-                middle = centre[0] if wall < BOTTOM else centre[1]
-                self.wall_vel[wall] = -rate * (self.wall_pos[wall] - middle)
-            elif self.wall_servo[wall] == 1:
-                self.wall_vel[wall] = self._servo_velocity(wall, dt)
-            self.wall_pos[wall] += dt * self.wall_vel[wall]
-        return self.moved[None]
+            if self.stop[None] == 0:
+                if ti.static(affine):
+                    middle = centre[0] if wall < BOTTOM else centre[1]
+                    self.wall_vel[wall] = -rate * (self.wall_pos[wall] - middle)
+                elif self.wall_servo[wall] == 1:
+                    self.wall_vel[wall] = self._servo_velocity(wall, dt)
+                self.wall_pos[wall] += dt * self.wall_vel[wall]
+        if self.stop[None] == 0:
+            self.done[None] += 1
+            self.stop[None] = self.moved[None]
 
     @ti.func
     def _check_moved(self, pl: ti.template(), i, affine: ti.template(), rate, centre, half):
@@ -456,78 +502,93 @@ class Engine:
         body gathers those from the reverse lists of its disks (pass 2, here if
         `gather`, else left to the next body update or `finish_forces`).
         """
-        kn, kt, mu = self.params[0], self.params[1], self.params[2]
-        wkn, wkt, wmu = self.params[3], self.params[4], self.params[5]
-        disk_f, disk_t = ti.static(self._disk_force_field(), self._disk_torque_field())
-        ti.loop_config(serialize=True)
-        for wall in range(4):
-            self.wall_force[wall] = 0.0
-            self.wall_stiffness[wall] = 0.0
-        ti.loop_config(serialize=self.serial_heavy)
-        for i in range(self.nd):
-            pi = self._pos(i)
-            ri = self.radius[i]
-            bi = self._body_of(i)
-            xi = self.x[bi]
-            fi = ti.Vector([0.0, 0.0])
-            ti_ = 0.0
-            for k in range(pl.count[i]):
-                j = pl.partner[i, k]
-                d = self._pos(j) - pi
-                reach = ri + self.radius[j]
-                dist2 = d.norm_sqr()
-                slot = i * pl.capacity + k
-                force = ti.Vector([0.0, 0.0])
-                torque_j = 0.0
-                if dist2 < reach * reach:
-                    dist = ti.sqrt(dist2)
-                    n = d / dist
-                    overlap = reach - dist
-                    scale = 1.0
-                    if ti.static(self.with_scale):
-                        scale = pl.scale[i, k]
-                    fn = normal_force(kn * scale, overlap)
-                    c = pi + (ri - 0.5 * overlap) * n
-                    bj = self._body_of(j)
-                    force = fn * n
-                    if ti.static(friction):
-                        t = tangent(n)
-                        slip = (self._surface_velocity(bj, c) - self._surface_velocity(bi, c)).dot(t)
-                        ft = tangential_force(pl.shear[i, k], kt * scale, slip, dt, fn, mu)
-                        pl.shear[i, k] = ft
-                        force += ft * t
-                    fi -= force
-                    ti_ -= cross2(c - xi, force)
-                    torque_j = cross2(c - self.x[bj], force)
-                elif ti.static(friction):
-                    pl.shear[i, k] = 0.0
-                pl.pair_load[slot] = ti.Vector([force[0], force[1], torque_j])
-            for wall in ti.static(range(4)):
-                overlap = ri - self._wall_gap(pi, wall)
-                if overlap > 0:
-                    n = ti.Vector(_INWARD[wall])
-                    scale = 1.0
-                    if ti.static(self.with_scale):
-                        scale = self.wall_scale[i, wall]
-                    fn = normal_force(wkn * scale, overlap)
-                    force = fn * n
-                    c = pi - (ri - 0.5 * overlap) * n
-                    if ti.static(friction):
-                        t = tangent(n)
-                        slip = self._surface_velocity(bi, c).dot(t)
-                        ft = tangential_force(self.wall_shear[i, wall], wkt * scale, slip, dt, fn, wmu)
-                        self.wall_shear[i, wall] = ft
-                        force += ft * t
-                    fi += force
-                    ti_ += cross2(c - xi, force)
-                    ti.atomic_add(self.wall_force[wall], fn)
-                    ti.atomic_add(self.wall_stiffness[wall], wkn * scale)
-                elif ti.static(friction):
-                    self.wall_shear[i, wall] = 0.0
-            disk_f[i] = fi
-            disk_t[i] = ti_
+        self.stop[None] = 0
+        self._contact_forces(pl, friction, dt)
         if ti.static(gather):
             self._gather_func(pl)
+
+    @ti.func
+    def _contact_forces(self, pl: ti.template(), friction: ti.template(), dt):
+        """Pass 1 of `_forces` (nothing once `stop` is set)."""
+        kn, kt, mu = self.params[0], self.params[1], self.params[2]
+        wkn, wkt, wmu = self.params[3], self.params[4], self.params[5]
+        ti.loop_config(serialize=True)
+        for wall in range(4):
+            if self.stop[None] == 0:
+                self.wall_force[wall] = 0.0
+                self.wall_stiffness[wall] = 0.0
+        ti.loop_config(serialize=self.serial_heavy)
+        for i in range(self.nd):
+            if self.stop[None] == 0:
+                self._disk_forces(pl, friction, dt, i, kn, kt, mu, wkn, wkt, wmu)
+
+    @ti.func
+    def _disk_forces(self, pl: ti.template(), friction: ti.template(), dt, i,
+                     kn, kt, mu, wkn, wkt, wmu):
+        """Disk i's wall contacts and owned pairs: its own force and torque sums, and
+        what each owned pair puts on its partner."""
+        disk_f, disk_t = ti.static(self._disk_force_field(), self._disk_torque_field())
+        pi = self._pos(i)
+        ri = self.radius[i]
+        bi = self._body_of(i)
+        xi = self.x[bi]
+        fi = ti.Vector([0.0, 0.0])
+        ti_ = 0.0
+        for k in range(pl.count[i]):
+            j = pl.partner[i, k]
+            d = self._pos(j) - pi
+            reach = ri + self.radius[j]
+            dist2 = d.norm_sqr()
+            slot = i * pl.capacity + k
+            force = ti.Vector([0.0, 0.0])
+            torque_j = 0.0
+            if dist2 < reach * reach:
+                dist = ti.sqrt(dist2)
+                n = d / dist
+                overlap = reach - dist
+                scale = 1.0
+                if ti.static(self.with_scale):
+                    scale = pl.scale[i, k]
+                fn = normal_force(kn * scale, overlap)
+                c = pi + (ri - 0.5 * overlap) * n
+                bj = self._body_of(j)
+                force = fn * n
+                if ti.static(friction):
+                    t = tangent(n)
+                    slip = (self._surface_velocity(bj, c) - self._surface_velocity(bi, c)).dot(t)
+                    ft = tangential_force(pl.shear[i, k], kt * scale, slip, dt, fn, mu)
+                    pl.shear[i, k] = ft
+                    force += ft * t
+                fi -= force
+                ti_ -= cross2(c - xi, force)
+                torque_j = cross2(c - self.x[bj], force)
+            elif ti.static(friction):
+                pl.shear[i, k] = 0.0
+            pl.pair_load[slot] = ti.Vector([force[0], force[1], torque_j])
+        for wall in ti.static(range(4)):
+            overlap = ri - self._wall_gap(pi, wall)
+            if overlap > 0:
+                n = ti.Vector(_INWARD[wall])
+                scale = 1.0
+                if ti.static(self.with_scale):
+                    scale = self.wall_scale[i, wall]
+                fn = normal_force(wkn * scale, overlap)
+                force = fn * n
+                c = pi - (ri - 0.5 * overlap) * n
+                if ti.static(friction):
+                    t = tangent(n)
+                    slip = self._surface_velocity(bi, c).dot(t)
+                    ft = tangential_force(self.wall_shear[i, wall], wkt * scale, slip, dt, fn, wmu)
+                    self.wall_shear[i, wall] = ft
+                    force += ft * t
+                fi += force
+                ti_ += cross2(c - xi, force)
+                ti.atomic_add(self.wall_force[wall], fn)
+                ti.atomic_add(self.wall_stiffness[wall], wkn * scale)
+            elif ti.static(friction):
+                self.wall_shear[i, wall] = 0.0
+        disk_f[i] = fi
+        disk_t[i] = ti_
 
     @ti.func
     def _gather_func(self, pl: ti.template()):
@@ -568,40 +629,50 @@ class Engine:
 
     @ti.kernel
     def _update_stiffness(self, pl: ti.template()):
+        """Paper Eq. 1 now (see `_stiffness_func`)."""
+        self.stop[None] = 0
+        self._stiffness_func(pl)
+
+    @ti.func
+    def _stiffness_func(self, pl: ti.template()):
         """Paper Eq. 1: member stiffness scale u_max / sum(u) over each grain contact
-        (grain-grain and grain-wall)."""
+        (grain-grain and grain-wall). Nothing once `stop` is set."""
         ti.loop_config(serialize=self.serial_light)
         for g in range(self.nb * pl.group_capacity):
-            pl.group_sum[g] = 0.0
-            pl.group_max[g] = 0.0
+            if self.stop[None] == 0:
+                pl.group_sum[g] = 0.0
+                pl.group_max[g] = 0.0
         ti.loop_config(serialize=self.serial_light)
         for b in range(self.nb):
-            for wall in ti.static(range(4)):
-                self.wall_group_sum[b, wall] = 0.0
-                self.wall_group_max[b, wall] = 0.0
+            if self.stop[None] == 0:
+                for wall in ti.static(range(4)):
+                    self.wall_group_sum[b, wall] = 0.0
+                    self.wall_group_max[b, wall] = 0.0
         ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
-            for k in range(pl.count[i]):
-                u = self._pair_overlap(i, pl.partner[i, k])
-                if u > 0:
-                    g = pl.group[i, k]
-                    ti.atomic_add(pl.group_sum[g], u)
-                    ti.atomic_max(pl.group_max[g], u)
-            for wall in ti.static(range(4)):
-                u = self.radius[i] - self._wall_gap(self.p[i], wall)
-                if u > 0:
-                    ti.atomic_add(self.wall_group_sum[self.body[i], wall], u)
-                    ti.atomic_max(self.wall_group_max[self.body[i], wall], u)
+            if self.stop[None] == 0:
+                for k in range(pl.count[i]):
+                    u = self._pair_overlap(i, pl.partner[i, k])
+                    if u > 0:
+                        g = pl.group[i, k]
+                        ti.atomic_add(pl.group_sum[g], u)
+                        ti.atomic_max(pl.group_max[g], u)
+                for wall in ti.static(range(4)):
+                    u = self.radius[i] - self._wall_gap(self.p[i], wall)
+                    if u > 0:
+                        ti.atomic_add(self.wall_group_sum[self.body[i], wall], u)
+                        ti.atomic_max(self.wall_group_max[self.body[i], wall], u)
         ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
-            for k in range(pl.count[i]):
-                if self._pair_overlap(i, pl.partner[i, k]) > 0:
-                    g = pl.group[i, k]
-                    pl.scale[i, k] = pl.group_max[g] / pl.group_sum[g]
-            for wall in ti.static(range(4)):
-                if self.radius[i] > self._wall_gap(self.p[i], wall):
-                    b = self.body[i]
-                    self.wall_scale[i, wall] = self.wall_group_max[b, wall] / self.wall_group_sum[b, wall]
+            if self.stop[None] == 0:
+                for k in range(pl.count[i]):
+                    if self._pair_overlap(i, pl.partner[i, k]) > 0:
+                        g = pl.group[i, k]
+                        pl.scale[i, k] = pl.group_max[g] / pl.group_sum[g]
+                for wall in ti.static(range(4)):
+                    if self.radius[i] > self._wall_gap(self.p[i], wall):
+                        b = self.body[i]
+                        self.wall_scale[i, wall] = self.wall_group_max[b, wall] / self.wall_group_sum[b, wall]
 
     # ---------------------------------------------------------------- health
     @ti.kernel

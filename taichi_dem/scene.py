@@ -23,7 +23,7 @@ class SceneError(ValueError):
 
 
 def _spec(default, lo=-INF, hi=INF, kind=float, choices=None, open_lo=False, doc=""):
-    """A dataclass field with its accepted range, checked by `_validate`."""
+    """A dataclass field with its accepted range, checked by `validate`."""
     return field(default=default, metadata=dict(lo=lo, hi=hi, kind=kind, choices=choices,
                                                 open_lo=open_lo, doc=doc))
 
@@ -52,7 +52,8 @@ def _check(name, value, meta):
             raise SceneError(f"{name}={value!r} is outside the accepted range {left}{lo}, {hi}]")
 
 
-def _validate(obj, prefix):
+def validate(obj, prefix):
+    """Raise SceneError naming the first field of `obj` outside its accepted range."""
     for f in fields(obj):
         value = getattr(obj, f.name)
         if value is None and f.default is None:
@@ -97,6 +98,9 @@ class Numerics:
     precision: str = _spec("float64", kind=str, choices=PRECISIONS, doc="float64 or float32")
     arch: str = _spec("cpu", kind=str, choices=ARCHES, doc="Taichi arch")
     threads: int = _spec(None, 1, 4096, kind=int, doc="CPU threads (None: all)")
+    cycles_per_launch: int = _spec(None, 1, 16, kind=int,
+                                   doc="cycles run by one kernel launch (None: 2 from 1,000 disks, "
+                                       "else 1); more runs faster and compiles longer, same results")
 
 
 @dataclass(frozen=True)
@@ -143,7 +147,7 @@ class Scene:
 
     def __post_init__(self):
         for name, cls in _SECTIONS.items():
-            _validate(getattr(self, name), f"{name}.")
+            validate(getattr(self, name), f"{name}.")
         g = self.grains
         if g.shape == "disk" and g.a2 != 1.0:
             raise SceneError(f"grains.a2={g.a2} needs grains.shape='clump' (disks have a2 = 1.0)")

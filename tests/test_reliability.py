@@ -37,6 +37,7 @@ R = 1e-3
     ({"protocol": {"aspect": 0.0}}, "protocol.aspect"),
     ({"protocol": {"confinement": float("nan")}}, "protocol.confinement"),
     ({"protocol": {"affine_speed": -0.1}}, "protocol.affine_speed"),
+    ({"numerics": {"cycles_per_launch": 0}}, "numerics.cycles_per_launch"),
 ])
 def test_bad_scene_values_name_the_parameter(data, name):
     with pytest.raises(SceneError, match=name.replace(".", r"\.")):
