@@ -171,11 +171,9 @@ def _profile(e, ti, steps):
         ti.sync()
     out["one_cycle"] = (clock() - t0) / steps
     e.finish_forces()
-    e._forces(e.pairs, e.frictional, e.dt_value, False)   # compiles
-    ti.sync()
     t0 = clock()
     for _ in range(steps):
-        e._forces(e.pairs, e.frictional, e.dt_value, False)
+        e._forces(e.pairs, e.frictional, e.dt_value)
         ti.sync()
     out["forces"] = (clock() - t0) / steps
     e._pending = True

@@ -99,7 +99,6 @@ def contact_stats(pos, radius, box):
 
 def _fire(x, r, W, H, ftol, max_iter, skin=0.3, dt0=0.1, dtmax=0.4, verbose=False):
     """FIRE (Bitzek et al. 2006) in units of R with k = 1, unit masses."""
-    n = len(x)
     v = np.zeros_like(x)
     dt, alpha, npos = dt0, 0.1, 0
     pairs = _candidate_pairs(x, r, skin)

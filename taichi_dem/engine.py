@@ -153,7 +153,9 @@ class Engine:
         self.pairs = self._new_pairs(pair_capacity)
         self._pending = False   # pair forces not yet gathered into the bodies
         self.rebuild()
-        self._forces(self.pairs, self.frictional, 0.0, True)
+        self._forces(self.pairs, self.frictional, 0.0)   # also compiles what a rebuild
+        self._pending = True                             # inside a run needs
+        self.finish_forces()
 
     # ------------------------------------------------------------------ set-up
     def _load_assembly(self, a):
@@ -227,8 +229,11 @@ class Engine:
         self.affine_rate = float(rate)
         self._write_params()
 
-    def _new_pairs(self, capacity, group_capacity=16):
-        return PairList(self.nd, capacity, self.real, self._cell_size, self._grid_cells,
+    def _new_pairs(self, capacity, group_capacity=16, slots=None):
+        """A pair list of `capacity` partners per disk and `slots` pairs in all (default
+        half the capacity per disk: dense packings own about 2-3 pairs per disk)."""
+        slots = slots or self.nd * max(capacity // 2, 1) + 64
+        return PairList(self.nd, capacity, slots, self.real, self._cell_size, self._grid_cells,
                         self.with_scale, self.clumped, self.nb, group_capacity,
                         serial=(self.serial_light, self.serial_heavy))
 
@@ -278,10 +283,11 @@ class Engine:
             if not pl.overflow[None]:
                 break
             old = pl.state()
-            capacity = max(pl.most[None] + 4, 2 * pl.capacity) if pl.overflow[None] == 1 \
-                else pl.capacity
+            why = pl.overflow[None]
+            capacity = max(pl.most[None] + 4, 2 * pl.capacity) if why == 1 else pl.capacity
             groups = max(pl.most_groups[None] + 4, pl.group_capacity)
-            self.pairs = self._new_pairs(capacity, groups)
+            slots = int(1.25 * pl.needed[None]) + 64 if why == 3 else pl.slots
+            self.pairs = self._new_pairs(capacity, groups, max(slots, pl.slots))
             self.pairs.load(*old)
         self.pairs.commit(pos)
         self.rebuilds += 1
@@ -329,7 +335,7 @@ class Engine:
             self.rebuild()
             if stiffness:
                 self._update_stiffness(self.pairs)
-            self._forces(self.pairs, self.frictional, self.dt_value, False)
+            self._forces(self.pairs, self.frictional, self.dt_value)
             self._pending = True
 
     def finish_forces(self):
@@ -493,19 +499,16 @@ class Engine:
         return gap
 
     @ti.kernel
-    def _forces(self, pl: ti.template(), friction: ti.template(), dt: float,
-                gather: ti.template()):
+    def _forces(self, pl: ti.template(), friction: ti.template(), dt: float):
         """Contact forces at the current positions; shear springs advance by `dt` (s).
 
         Two passes, no atomics on bodies: each disk sums its wall contacts and the pairs
         it owns (lower index) and stores what each pair puts on its partner; then each
-        body gathers those from the reverse lists of its disks (pass 2, here if
-        `gather`, else left to the next body update or `finish_forces`).
+        body gathers those from the reverse lists of its disks (pass 2, left to the next
+        body update or `finish_forces`).
         """
         self.stop[None] = 0
         self._contact_forces(pl, friction, dt)
-        if ti.static(gather):
-            self._gather_func(pl)
 
     @ti.func
     def _contact_forces(self, pl: ti.template(), friction: ti.template(), dt):
@@ -534,12 +537,11 @@ class Engine:
         xi = self.x[bi]
         fi = ti.Vector([0.0, 0.0])
         ti_ = 0.0
-        for k in range(pl.count[i]):
-            j = pl.partner[i, k]
+        for s in range(pl.start[i], pl.start[i] + pl.count[i]):
+            j = pl.partner[s]
             d = self._pos(j) - pi
             reach = ri + self.radius[j]
             dist2 = d.norm_sqr()
-            slot = i * pl.capacity + k
             force = ti.Vector([0.0, 0.0])
             torque_j = 0.0
             if dist2 < reach * reach:
@@ -548,7 +550,7 @@ class Engine:
                 overlap = reach - dist
                 scale = 1.0
                 if ti.static(self.with_scale):
-                    scale = pl.scale[i, k]
+                    scale = pl.scale[s]
                 fn = normal_force(kn * scale, overlap)
                 c = pi + (ri - 0.5 * overlap) * n
                 bj = self._body_of(j)
@@ -556,15 +558,15 @@ class Engine:
                 if ti.static(friction):
                     t = tangent(n)
                     slip = (self._surface_velocity(bj, c) - self._surface_velocity(bi, c)).dot(t)
-                    ft = tangential_force(pl.shear[i, k], kt * scale, slip, dt, fn, mu)
-                    pl.shear[i, k] = ft
+                    ft = tangential_force(pl.shear[s], kt * scale, slip, dt, fn, mu)
+                    pl.shear[s] = ft
                     force += ft * t
                 fi -= force
                 ti_ -= cross2(c - xi, force)
                 torque_j = cross2(c - self.x[bj], force)
             elif ti.static(friction):
-                pl.shear[i, k] = 0.0
-            pl.pair_load[slot] = ti.Vector([force[0], force[1], torque_j])
+                pl.shear[s] = 0.0
+            pl.pair_load[s] = ti.Vector([force[0], force[1], torque_j])
         for wall in ti.static(range(4)):
             overlap = ri - self._wall_gap(pi, wall)
             if overlap > 0:
@@ -591,15 +593,6 @@ class Engine:
         disk_t[i] = ti_
 
     @ti.func
-    def _gather_func(self, pl: ti.template()):
-        """Pass 2: body forces and torques from their disks' sums and reverse lists."""
-        ti.loop_config(serialize=self.serial_light)
-        for b in range(self.nb):
-            load = self._body_load(pl, b)
-            self.f[b] = ti.Vector([load[0], load[1]])
-            self.torque[b] = load[2]
-
-    @ti.func
     def _body_load(self, pl: ti.template(), b):
         """Force (x, y) and torque on body b from its disks' gathered loads."""
         load = ti.Vector([0.0, 0.0, 0.0])
@@ -612,7 +605,13 @@ class Engine:
 
     @ti.kernel
     def _gather(self, pl: ti.template()):
-        self._gather_func(pl)
+        """Pass 2: body forces and torques from their disks' sums and reverse lists."""
+        ti.loop_config(serialize=self.serial_light)
+        for b in range(self.nb):
+            load = self._body_load(pl, b)
+            self.f[b] = ti.Vector([load[0], load[1]])
+            self.torque[b] = load[2]
+
 
     @ti.func
     def _gathered(self, pl: ti.template(), j):
@@ -651,10 +650,10 @@ class Engine:
         ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
             if self.stop[None] == 0:
-                for k in range(pl.count[i]):
-                    u = self._pair_overlap(i, pl.partner[i, k])
+                for s in range(pl.start[i], pl.start[i] + pl.count[i]):
+                    u = self._pair_overlap(i, pl.partner[s])
                     if u > 0:
-                        g = pl.group[i, k]
+                        g = pl.group[s]
                         ti.atomic_add(pl.group_sum[g], u)
                         ti.atomic_max(pl.group_max[g], u)
                 for wall in ti.static(range(4)):
@@ -665,10 +664,10 @@ class Engine:
         ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
             if self.stop[None] == 0:
-                for k in range(pl.count[i]):
-                    if self._pair_overlap(i, pl.partner[i, k]) > 0:
-                        g = pl.group[i, k]
-                        pl.scale[i, k] = pl.group_max[g] / pl.group_sum[g]
+                for s in range(pl.start[i], pl.start[i] + pl.count[i]):
+                    if self._pair_overlap(i, pl.partner[s]) > 0:
+                        g = pl.group[s]
+                        pl.scale[s] = pl.group_max[g] / pl.group_sum[g]
                 for wall in ti.static(range(4)):
                     if self.radius[i] > self._wall_gap(self.p[i], wall):
                         b = self.body[i]
@@ -688,8 +687,8 @@ class Engine:
                 self.health[0] = 1.0
         ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
-            for k in range(pl.count[i]):
-                j = pl.partner[i, k]
+            for s in range(pl.start[i], pl.start[i] + pl.count[i]):
+                j = pl.partner[s]
                 u = self._pair_overlap(i, j)
                 size = ti.min(self.size[self._body_of(i)], self.size[self._body_of(j)])
                 ti.atomic_max(self.health[1], u / size)
@@ -721,12 +720,12 @@ class Engine:
         state = {name: getattr(self, name).to_numpy() for name in self._STATE_FIELDS}
         if self.with_scale:
             state["wall_scale"] = self.wall_scale.to_numpy()
-        count, partner, shear, scale = self.pairs.state()
+        count, partner, shear, scale, group = self.pairs.state()
         state.update(pair_count=count, pair_partner=partner, pair_shear=shear,
                      pair_reference=self.pairs.reference.to_numpy())
         if scale is not None:
             state["pair_scale"] = scale
-            state["pair_group"] = self.pairs.group.to_numpy()
+            state["pair_group"] = group
             state["group_capacity"] = np.array(self.pairs.group_capacity)
         state.update(cycle=np.array(self.cycle), time=np.array(self.time),
                      mu=np.array(self.material.mu), wall_mu=np.array(self.material.wall_mu),
@@ -746,12 +745,12 @@ class Engine:
             self._place_disks()
         capacity = state["pair_partner"].shape[1]
         groups = int(state.get("group_capacity", self.pairs.group_capacity))
-        if (capacity, groups) != (self.pairs.capacity, self.pairs.group_capacity):
-            self.pairs = self._new_pairs(capacity, groups)
+        pairs = int(np.sum(state["pair_count"]))
+        if (capacity, groups) != (self.pairs.capacity, self.pairs.group_capacity) or \
+                pairs > self.pairs.slots:
+            self.pairs = self._new_pairs(capacity, groups, max(self.pairs.slots, pairs + 64))
         self.pairs.load(state["pair_count"], state["pair_partner"], state["pair_shear"],
-                        state.get("pair_scale"))
-        if self.with_scale:
-            self.pairs.group.from_numpy(state["pair_group"])
+                        state.get("pair_scale"), state.get("pair_group"))
         self.pairs.reference.from_numpy(state["pair_reference"])
         self.cycle, self.time = int(state["cycle"]), float(state["time"])
         self.servo_alpha, self.max_wall_speed, self.approach_factor = (float(v) for v in state["servo"])

@@ -19,7 +19,8 @@ def _gather_pairs(e: ti.template(), pl: ti.template(), overlap: ti.types.ndarray
     for i in range(e.nd):
         pi = e._pos(i)
         for k in range(pl.count[i]):
-            j = pl.partner[i, k]
+            slot = pl.start[i] + k
+            j = pl.partner[slot]
             d = e._pos(j) - pi
             dist = d.norm()
             u = e.radius[i] + e.radius[j] - dist
@@ -28,10 +29,10 @@ def _gather_pairs(e: ti.template(), pl: ti.template(), overlap: ti.types.ndarray
                 n = d / dist
                 s = 1.0
                 if ti.static(e.with_scale):
-                    s = pl.scale[i, k]
+                    s = pl.scale[slot]
                 scale[i, k] = s
                 fn[i, k] = kn * s * u
-                ft[i, k] = pl.shear[i, k]
+                ft[i, k] = pl.shear[slot]
                 c = pi + (e.radius[i] - 0.5 * u) * n
                 for a in ti.static(range(2)):
                     point[i, k, a] = c[a]
@@ -71,7 +72,7 @@ def pair_contacts(e):
     point, normal = np.zeros(shape + (2,)), np.zeros(shape + (2,))
     _gather_pairs(e, pl, overlap, fn, ft, point, normal, scale)
     count = pl.count.to_numpy()
-    partner = pl.partner.to_numpy()
+    partner = pl.rows(pl.partner)
     valid = (np.arange(pl.capacity)[None, :] < count[:, None]) & (overlap > 0)
     i, k = np.nonzero(valid)
     j = partner[i, k].astype(np.int64)

@@ -8,9 +8,13 @@ of threads.
 The grid is built at each rebuild by counting disks per cell, a prefix sum and an
 atomic scatter of disk ids. Cells are `2 r_max + skin` wide, so a 3x3 cell search finds
 every pair closer than `r_i + r_j + skin`. Pairs are stored on the lower index (`j > i`),
-sorted by `j`, with a fixed capacity per disk; overflow is flagged and the caller grows
-the list and rebuilds (nothing is dropped). The shear force history and the stiffness
-scale of each pair are carried from the old list to the new one at every rebuild.
+sorted by `j`. The list is built in rows of a fixed capacity per disk, then committed
+compactly: row i's pairs sit at slots `start[i] .. start[i] + count[i] - 1` of the pair
+arrays, rows one after another, so the force loop streams them (20,000 disks, 2
+threads: +5-7 % against rows of 12 slots). Overflow of a row, of the reverse lists or of
+the pair arrays is flagged and the caller grows the list and rebuilds (nothing is
+dropped). The shear force history and the stiffness scale of each pair are carried from
+the old list to the new one at every rebuild.
 """
 import numpy as np
 import taichi as ti
@@ -18,38 +22,43 @@ import taichi as ti
 
 @ti.data_oriented
 class PairList:
-    """Half neighbour list of `n` disks, `capacity` partners each.
+    """Half neighbour list of `n` disks, at most `capacity` partners each and `slots`
+    pairs in all.
 
     with_scale: allocate a per-pair stiffness scale (clump stiffness update, Eq. 1).
     cells: (nx, ny) grid capacity; disks outside it are clipped to the border cells.
     """
 
-    def __init__(self, n, capacity, real, cell_size, cells, with_scale, clumped,
+    def __init__(self, n, capacity, slots, real, cell_size, cells, with_scale, clumped,
                  n_bodies=0, group_capacity=16, serial=(False, False)):
-        self.n, self.capacity, self.real = n, capacity, real
+        self.n, self.capacity, self.slots, self.real = n, capacity, slots, real
         self.serial_light, self.serial_heavy = serial   # run loops serially (see engine)
         self.n_bodies, self.group_capacity = n_bodies, group_capacity
         self.cell_size = cell_size
         self.cells = cells
         self.with_scale, self.clumped = with_scale, clumped
         ncell = cells[0] * cells[1]
+        # the committed list: row i is slots start[i] .. start[i] + count[i] - 1
         self.count = ti.field(ti.i32, n)
-        self.partner = ti.field(ti.i32, (n, capacity))
-        self.shear = ti.field(real, (n, capacity))       # tangential force history, N
+        self.start = ti.field(ti.i32, n)
+        self.partner = ti.field(ti.i32, slots)
+        self.shear = ti.field(real, slots)       # tangential force history, N
+        # force (N, x and y) and torque (N m) of the pair on its partner j
+        self.pair_load = ti.Vector.field(3, real, slots)
+        # the list being built, in rows of `capacity`
         self.new_count = ti.field(ti.i32, n)
+        self.new_start = ti.field(ti.i32, n)
         self.new_partner = ti.field(ti.i32, (n, capacity))
         self.new_shear = ti.field(real, (n, capacity))
         if with_scale:
-            self.scale = ti.field(real, (n, capacity))   # kN_disk / kN_grain
+            self.scale = ti.field(real, slots)   # kN_disk / kN_grain
             self.new_scale = ti.field(real, (n, capacity))
             # grain contact of each pair: body a's partner slot, a * group_capacity + slot
-            self.group = ti.field(ti.i32, (n, capacity))
+            self.group = ti.field(ti.i32, slots)
+            self.new_group = ti.field(ti.i32, (n, capacity))
             self.group_partner = ti.field(ti.i32, (n_bodies, group_capacity))
             self.group_sum = ti.field(real, n_bodies * group_capacity)
             self.group_max = ti.field(real, n_bodies * group_capacity)
-        # per slot i * capacity + k: force (N, x and y) and torque (N m) of the pair on
-        # partner j, side by side so that the gather reads one cache line per slot
-        self.pair_load = ti.Vector.field(3, real, n * capacity)
         self.rev_count = ti.field(ti.i32, n)                 # slots naming this disk
         self.rev = ti.field(ti.i32, (n, capacity))           # those slots, ascending
         self.new_rev_count = ti.field(ti.i32, n)
@@ -59,16 +68,18 @@ class PairList:
         self.cell_of = ti.field(ti.i32, n)
         self.sorted_ids = ti.field(ti.i32, n)
         self.reference = ti.Vector.field(2, real, n)     # positions at the last rebuild
+        # 1: a row or reverse list over capacity, 2: group capacity, 3: slots
         self.overflow = ti.field(ti.i32, ())
         self.most = ti.field(ti.i32, ())                  # largest partner count seen
         self.most_groups = ti.field(ti.i32, ())           # largest partner body count seen
+        self.needed = ti.field(ti.i32, ())                # pairs of the last build
         self._init_scale()
 
     @ti.kernel
     def _init_scale(self):
         if ti.static(self.with_scale):
-            for i, k in self.scale:
-                self.scale[i, k] = 1.0
+            for s in self.scale:
+                self.scale[s] = 1.0
 
     @ti.func
     def _cell(self, p, origin):
@@ -138,16 +149,25 @@ class PairList:
                 self.new_shear[i, a] = 0.0
                 if ti.static(self.with_scale):
                     self.new_scale[i, a] = 1.0
-                for b in range(self.count[i]):
-                    if self.partner[i, b] == j:
-                        self.new_shear[i, a] = self.shear[i, b]
+                for b in range(self.start[i], self.start[i] + self.count[i]):
+                    if self.partner[b] == j:
+                        self.new_shear[i, a] = self.shear[b]
                         if ti.static(self.with_scale):
-                            self.new_scale[i, a] = self.scale[i, b]
+                            self.new_scale[i, a] = self.scale[b]
         ti.loop_config(serialize=self.serial_light)
         for i in range(self.n):   # the reverse lists must fit too
             ti.atomic_max(self.most[None], self.new_rev_count[i])
             if self.new_rev_count[i] > self.capacity:
                 self.overflow[None] = 1
+        ti.loop_config(serialize=True)
+        for i in range(self.n):   # rows one after another, and they must fit the slots
+            if i == 0:
+                self.new_start[i] = 0
+            else:
+                self.new_start[i] = self.new_start[i - 1] + self.new_count[i - 1]
+        self.needed[None] = self.new_start[self.n - 1] + self.new_count[self.n - 1]
+        if self.needed[None] > self.slots and self.overflow[None] == 0:
+            self.overflow[None] = 3
 
     @ti.kernel
     def build_reverse(self):
@@ -158,10 +178,10 @@ class PairList:
         ti.loop_config(serialize=self.serial_light)
         for i in range(self.n):
             for a in range(self.count[i]):
-                j = self.partner[i, a]
+                j = self.partner[self.start[i] + a]
                 r = ti.atomic_add(self.rev_count[j], 1)
                 if r < self.capacity:
-                    self.rev[j, r] = i * self.capacity + a
+                    self.rev[j, r] = self.start[i] + a
                 else:
                     self.overflow[None] = 1
         ti.loop_config(serialize=self.serial_light)
@@ -202,7 +222,7 @@ class PairList:
                         else:
                             self.overflow[None] = 2
                         m += 1
-                    self.group[i, a] = b * self.group_capacity + ti.min(slot, self.group_capacity - 1)
+                    self.new_group[i, a] = b * self.group_capacity + ti.min(slot, self.group_capacity - 1)
             ti.atomic_max(self.most_groups[None], m)
 
     def commit(self, pos):
@@ -215,35 +235,56 @@ class PairList:
         ti.loop_config(serialize=self.serial_light)
         for i in range(self.n):
             self.count[i] = self.new_count[i]
+            self.start[i] = self.new_start[i]
             self.reference[i] = pos[i]
             for a in range(self.new_count[i]):
-                self.partner[i, a] = self.new_partner[i, a]
-                self.shear[i, a] = self.new_shear[i, a]
+                s = self.new_start[i] + a
+                self.partner[s] = self.new_partner[i, a]
+                self.shear[s] = self.new_shear[i, a]
                 if ti.static(self.with_scale):
-                    self.scale[i, a] = self.new_scale[i, a]
+                    self.scale[s] = self.new_scale[i, a]
+                    self.group[s] = self.new_group[i, a]
+
+    def rows(self, values, fill=0):
+        """A pair array (`partner`, `shear`, `scale`, `group`, or a NumPy array over the
+        slots) as NumPy rows (n, capacity), `fill` past each row's count."""
+        flat = values if isinstance(values, np.ndarray) else values.to_numpy()
+        count, start = self.count.to_numpy(), self.start.to_numpy()
+        k = np.arange(self.capacity)
+        used = k[None, :] < count[:, None]
+        out = np.full((self.n, self.capacity), fill, flat.dtype)
+        out[used] = flat[(start[:, None] + k[None, :])[used]]
+        return out
 
     def state(self):
-        """NumPy copy of (count, partner, shear, scale or None) for growing or checkpoints."""
-        scale = self.scale.to_numpy() if self.with_scale else None
-        return self.count.to_numpy(), self.partner.to_numpy(), self.shear.to_numpy(), scale
+        """NumPy rows (count, partner, shear, scale or None, group or None) of the
+        current list, for growing or checkpoints."""
+        scale = self.rows(self.scale, 1) if self.with_scale else None
+        group = self.rows(self.group) if self.with_scale else None
+        return self.count.to_numpy(), self.rows(self.partner), self.rows(self.shear), scale, group
 
-    def load(self, count, partner, shear, scale=None):
-        """Fill the current list from NumPy arrays of at most `capacity` partners."""
-        if np.any(count > self.capacity):
+    def load(self, count, partner, shear, scale=None, group=None):
+        """Fill the current list from NumPy rows of at most `capacity` partners."""
+        count = np.asarray(count, np.int32)
+        if np.any(count > self.capacity) or count.sum() > self.slots:
             raise ValueError("pair list state does not fit the capacity")
-        k = min(partner.shape[1], self.capacity)
+        used = np.arange(partner.shape[1])[None, :] < count[:, None]
         dtype = np.float64 if self.real == ti.f64 else np.float32
-        p = np.zeros((self.n, self.capacity), np.int32)
-        s = np.zeros((self.n, self.capacity), dtype)
-        p[:, :k], s[:, :k] = partner[:, :k], shear[:, :k]
-        self.count.from_numpy(count.astype(np.int32))
-        self.partner.from_numpy(p)
-        self.shear.from_numpy(s)
+        total = int(count.sum())
+
+        def flat(rows, dt, fill=0):
+            out = np.full(self.slots, fill, dt)
+            out[:total] = rows[used]
+            return out
+        self.count.from_numpy(count)
+        self.start.from_numpy((np.cumsum(count) - count).astype(np.int32))
+        self.partner.from_numpy(flat(partner, np.int32))
+        self.shear.from_numpy(flat(shear, dtype))
         if self.with_scale:
-            sc = np.ones((self.n, self.capacity), dtype)
-            if scale is not None:
-                sc[:, :k] = scale[:, :k]
-            self.scale.from_numpy(sc)
+            self.scale.from_numpy(flat(scale, dtype, 1) if scale is not None
+                                  else np.ones(self.slots, dtype))
+            if group is not None:
+                self.group.from_numpy(flat(group, np.int32))
         self.overflow[None] = 0
         self.build_reverse()
         if self.overflow[None]:

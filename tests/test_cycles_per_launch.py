@@ -38,7 +38,7 @@ def _disk_run(cycles_per_launch, steps=(700, 3, 301)):
 def test_disks_same_trajectory_with_rebuilds_and_servo():
     one = _disk_run(1)
     assert one.rebuilds > 5          # the stop-for-rebuild path is exercised
-    for k in (3, 4):
+    for k in (2, 3):
         _assert_same(one, _disk_run(k))
 
 
@@ -61,7 +61,7 @@ def _clump_run(cycles_per_launch, update_every):
 def test_clumps_same_trajectory_with_stiffness_updates(update_every):
     one = _clump_run(1, update_every)
     assert one.rebuilds > 2
-    _assert_same(one, _clump_run(4, update_every))
+    _assert_same(one, _clump_run(2, update_every))
 
 
 

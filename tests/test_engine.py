@@ -125,5 +125,6 @@ def test_capacity_overflow_grows_without_losing_contacts():
     tight = Engine(Assembly.disks(state["x"], state["r"]), box, Material(mu=0.0), Numerics(),
                    pair_capacity=1)
     assert tight.pairs.capacity > 1
+    assert tight.pairs.slots > 300 + 64            # the pair arrays grew too (overflow 3)
     assert contact_set(tight) == brute_force_pairs(state["x"], state["r"])
     assert contact_set(tight) == contact_set(e)

@@ -1,0 +1,95 @@
+"""Engine variants raced in one process, in alternating rounds, on one benchmark scene.
+
+    python -m benchmarks.interleave SCENE [--rounds 40] [--steps N] [--threads 2]
+        DIR[=LABEL[:CAPACITY]] ...
+
+SCENE: a disk count of a benchmark packing (2000, 20000, 64000) or ``clumps`` (the dense
+2000 x 20 clump sample). Each DIR holds a ``taichi_dem/`` package, e.g. a checkout of
+another commit (``git worktree add /tmp/base <commit>``); it is copied and imported
+under its own name, so all variants share one Taichi runtime and one machine state.
+Rounds alternate between the variants, so the drift of a shared machine hits all of
+them alike; the table gives the best and the median round (M disk-steps/s). CAPACITY
+sets the engine's initial pair capacity (default 12).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import shutil
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from benchmarks.bench_engine import default_phi
+from benchmarks.engine_peer import build_assembly, material
+
+
+def load_variant(src, name, workdir):
+    """Import the taichi_dem package under `src` as `name`; returns (engine, scene, runtime)."""
+    shutil.copytree(Path(src) / "taichi_dem", Path(workdir) / name)
+    if workdir not in sys.path:
+        sys.path.insert(0, workdir)
+    return tuple(importlib.import_module(f"{name}.{m}") for m in ("engine", "scene", "runtime"))
+
+
+def parse_variant(text):
+    src, _, rest = text.partition("=")
+    label, _, cap = rest.partition(":")
+    return src, label or Path(src).name, int(cap) if cap else 12
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("scene", help="disk count of a benchmark packing, or 'clumps'")
+    ap.add_argument("variants", nargs="+", help="DIR[=LABEL[:CAPACITY]]")
+    ap.add_argument("--rounds", type=int, default=40)
+    ap.add_argument("--steps", type=int, default=None, help="steps per round (default 3e6 / disks)")
+    ap.add_argument("--threads", type=int, default=2)
+    a = ap.parse_args(argv)
+    if a.scene == "clumps":
+        spec = dict(scene="clumps", n=2000, dense=True)
+    else:
+        n = int(a.scene)
+        spec = dict(scene="disks", n=n, phi=default_phi(n))
+    assembly, box, dt, skin = build_assembly(spec)
+    engines, key = [], None
+    with tempfile.TemporaryDirectory() as work:
+        for k, text in enumerate(a.variants):
+            src, label, cap = parse_variant(text)
+            engine, scene, runtime = load_variant(src, f"variant{k}", work)
+            if key is None:
+                runtime.init("cpu", "float64", a.threads)
+                key = runtime._current
+            else:   # one Taichi runtime for all: do not let a variant re-initialise it
+                runtime._current = key
+            numerics = scene.Numerics(dt=dt, damping=0.0, precision="float64",
+                                      threads=a.threads, skin=skin, update_every=0)
+            e = engine.Engine(assembly, box, material(), numerics, pair_capacity=cap)
+            e.step(100)   # compiles
+            engines.append((label, e))
+        import taichi as ti
+        steps = a.steps or max(20, 3_000_000 // assembly.n_disks)
+        times = {label: [] for label, _ in engines}
+        for _ in range(a.rounds):
+            for label, e in engines:
+                e.step(2)
+                ti.sync()
+                t0 = time.perf_counter()
+                e.step(steps)
+                ti.sync()
+                times[label].append((time.perf_counter() - t0) / steps)
+    nd = assembly.n_disks
+    print(f"\n{a.scene} ({nd:,} disks), {a.threads} threads, float64, {a.rounds} rounds of {steps} steps")
+    print("| variant | best M disk-steps/s | median | median / first variant's |")
+    print("|---|---|---|---|")
+    first = None
+    for label, ts in times.items():
+        med = nd / statistics.median(ts) / 1e6
+        first = first or med
+        print(f"| {label} | {nd / min(ts) / 1e6:.2f} | {med:.2f} | {med / first:.3f} |")
+
+
+if __name__ == "__main__":
+    main()
