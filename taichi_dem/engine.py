@@ -153,9 +153,13 @@ class Engine:
         self.pairs = self._new_pairs(pair_capacity)
         self._pending = False   # pair forces not yet gathered into the bodies
         self.rebuild()
-        self._forces(self.pairs, self.frictional, 0.0)   # also compiles what a rebuild
-        self._pending = True                             # inside a run needs
+        # compiles, before any run, the kernels a run needs besides `_cycles`: the force
+        # pass of a rebuild inside a launch, the gather, the health check (a start may
+        # overlap: it is judged from the first check of a run on)
+        self._forces(self.pairs, self.frictional, 0.0)
+        self._pending = True
         self.finish_forces()
+        self._health(self.pairs)
 
     # ------------------------------------------------------------------ set-up
     def _load_assembly(self, a):
