@@ -593,7 +593,7 @@ def make_media(spec, folder, outdir, size=(1200, 600), hold=12, fps=12, log=prin
             else:
                 scene["orientation"] = st["angle"]
             if phase == "equilibrium":
-                a, b = table["a"].astype(int), table["b"].astype(int)
+                a = table["a"].astype(int)
                 ca = st["x"][a]
                 scene["contacts"] = dict(centre_a=ca, centre_b=ca + np.stack([table["lx"], table["ly"]], 1),
                                          fn=table["fn"])
