@@ -157,8 +157,7 @@ class Engine:
         # pass of a rebuild inside a launch, the gather, the health check (a start may
         # overlap: it is judged from the first check of a run on)
         self._forces(self.pairs, self.frictional, 0.0)
-        self._pending = True
-        self.finish_forces()
+        self._gather(self.pairs)
         self._health(self.pairs)
 
     # ------------------------------------------------------------------ set-up
@@ -291,7 +290,7 @@ class Engine:
             capacity = max(pl.most[None] + 4, 2 * pl.capacity) if why == 1 else pl.capacity
             groups = max(pl.most_groups[None] + 4, pl.group_capacity)
             slots = int(1.25 * pl.needed[None]) + 64 if why == 3 else pl.slots
-            self.pairs = self._new_pairs(capacity, groups, max(slots, pl.slots))
+            self.pairs = self._new_pairs(capacity, groups, slots)
             self.pairs.load(*old)
         self.pairs.commit(pos)
         self.rebuilds += 1
@@ -334,13 +333,13 @@ class Engine:
         for _ in range(done):
             self.cycle += 1
             self.time += self.dt_value
-        self._pending = not stopped
         if stopped:   # the last body update needs a rebuild before its forces
+            self._pending = False   # that update gathered the forces before it
             self.rebuild()
             if stiffness:
                 self._update_stiffness(self.pairs)
             self._forces(self.pairs, self.frictional, self.dt_value)
-            self._pending = True
+        self._pending = True
 
     def finish_forces(self):
         """Add the partner sides of the last pair forces to the bodies if still pending."""
@@ -615,7 +614,6 @@ class Engine:
             load = self._body_load(pl, b)
             self.f[b] = ti.Vector([load[0], load[1]])
             self.torque[b] = load[2]
-
 
     @ti.func
     def _gathered(self, pl: ti.template(), j):

@@ -177,11 +177,11 @@ class PairList:
             self.rev_count[j] = 0
         ti.loop_config(serialize=self.serial_light)
         for i in range(self.n):
-            for a in range(self.count[i]):
-                j = self.partner[self.start[i] + a]
+            for s in range(self.start[i], self.start[i] + self.count[i]):
+                j = self.partner[s]
                 r = ti.atomic_add(self.rev_count[j], 1)
                 if r < self.capacity:
-                    self.rev[j, r] = self.start[i] + a
+                    self.rev[j, r] = s
                 else:
                     self.overflow[None] = 1
         ti.loop_config(serialize=self.serial_light)
@@ -246,9 +246,9 @@ class PairList:
                     self.group[s] = self.new_group[i, a]
 
     def rows(self, values, fill=0):
-        """A pair array (`partner`, `shear`, `scale`, `group`, or a NumPy array over the
-        slots) as NumPy rows (n, capacity), `fill` past each row's count."""
-        flat = values if isinstance(values, np.ndarray) else values.to_numpy()
+        """A pair array (`partner`, `shear`, `scale` or `group`) as NumPy rows (n,
+        capacity), `fill` past each row's count."""
+        flat = values.to_numpy()
         count, start = self.count.to_numpy(), self.start.to_numpy()
         k = np.arange(self.capacity)
         used = k[None, :] < count[:, None]
