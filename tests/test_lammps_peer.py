@@ -1,7 +1,9 @@
 """LAMMPS peer of the benchmark: unit conventions and the packing generator.
 
-The LAMMPS tests are skipped when no LAMMPS executable is found (lmp_serial, lmp_mpi,
-lmp on PATH, $LAMMPS_BINARY, or the PyPI wheel's lmp next to this Python).
+The LAMMPS tests need a LAMMPS executable (`.ci/run` and the README's test command
+install the PyPI wheel `lammps[mpi]`, whose `lmp` sits next to this Python); they are
+skipped only where none is found (lmp_serial, lmp_mpi, lmp on PATH, $LAMMPS_BINARY, or
+the wheel's lmp).
 """
 import math
 import sys
