@@ -30,23 +30,31 @@ def test_head_on_collision_duration_and_restitution():
     assert abs(abs(v[0, 0]) / v0 - 1) < 1e-3 and v[0, 0] < 0 < v[1, 0]
 
 
-def test_energy_conserved_in_dense_frictionless_packing():
-    e = compacted_disks(n=300, seed=2)
-    # kick the packing, then run without damping
-    e.numerics = e.numerics.__class__(damping=0.0)
-    e.damped = False
-    for w in (LEFT, RIGHT, BOTTOM, TOP):
-        e.set_wall_velocity(w, 0.0)
-    rng = np.random.default_rng(0)
-    e.v.from_numpy(rng.normal(0, 2e-3, (e.nb, 2)))
+def _kicked_energy_drift(base, damping, cycles=3000):
+    """Largest |E(t) - E(0)| over the kick's kinetic energy K0, E = kinetic + elastic,
+    for the packing of `base` rebuilt with `damping`, walls fixed, kicked with random
+    velocities (K0 about 1e-5 J against about 1 J stored in the contacts)."""
+    e = Engine(Assembly.disks(base.x.to_numpy(), base.radius.to_numpy()), measure.box(base),
+               Material(mu=0.0), Numerics(damping=damping))
+    e.v.from_numpy(np.random.default_rng(0).normal(0, 2e-3, (e.nb, 2)))
     e.step(1)
-    energy0 = measure.kinetic_energy(e) + measure.elastic_energy(e)
+    k0 = measure.kinetic_energy(e)
+    energy0 = k0 + measure.elastic_energy(e)
     worst = 0.0
-    for _ in range(20):
+    for _ in range(cycles // 150):
         e.step(150)
-        energy = measure.kinetic_energy(e) + measure.elastic_energy(e)
-        worst = max(worst, abs(energy - energy0) / energy0)
-    assert worst < 1e-4
+        worst = max(worst, abs(measure.kinetic_energy(e) + measure.elastic_energy(e) - energy0))
+    return worst / k0
+
+
+def test_energy_conserved_in_dense_frictionless_packing():
+    base = compacted_disks(n=300, seed=2)
+    # leapfrog: the energy wobbles by about (omega dt)^2 / 8 of the vibration energy; at
+    # dt = 0.2 dt_c the stiffest modes have omega dt <= 0.4 (0.02); measured 0.0065 K0
+    bound = 0.03
+    assert _kicked_energy_drift(base, 0.0) < bound
+    # control: the same run with the PFC damping on loses the kick (measured 1.06 K0)
+    assert _kicked_energy_drift(base, 0.7, cycles=1500) > 10 * bound
 
 
 def _spinning_pair(overlap):
