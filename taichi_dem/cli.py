@@ -62,12 +62,28 @@ def scene_from_args(args):
     return scene.with_changes(**changes)
 
 
+# exit status of a run that could not converge or blew up (2: a bad input)
+RUN_FAILED = 3
+
+
+def _one_line(exc):
+    return " ".join(str(exc).split())
+
+
+def _checkpoint_note(out):
+    from pathlib import Path
+    path = Path(out) / "checkpoint.npz"
+    return f" (last checkpoint kept: {path})" if path.exists() else ""
+
+
 def main(argv=None):
     args = _parser().parse_args(argv)
     try:
         scene = scene_from_args(args)
         from .biaxial import clump_templates
         clump_templates(scene)          # clump_disks checked before any long work
+        from .runtime import resolve
+        resolve(scene.numerics.arch)    # a missing GPU too
     except (SceneError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -76,9 +92,19 @@ def main(argv=None):
         print(f"error: --checkpoint-every={args.checkpoint_every} must be > 0 seconds",
               file=sys.stderr)
         return 2
-    summary = run_biaxial(scene, args.out, progress=Progress(enabled=not args.quiet),
-                          pictures=not args.no_pictures, resume=args.resume,
-                          checkpoint_every_s=args.checkpoint_every)
+    from .engine import InstabilityError
+    from .protocol import ConvergenceError
+    from .runtime import ArchError
+    try:
+        summary = run_biaxial(scene, args.out, progress=Progress(enabled=not args.quiet),
+                              pictures=not args.no_pictures, resume=args.resume,
+                              checkpoint_every_s=args.checkpoint_every)
+    except (SceneError, ArchError) as exc:      # found once the engine is built
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except (ConvergenceError, InstabilityError) as exc:
+        print(f"error: {_one_line(exc)}{_checkpoint_note(args.out)}", file=sys.stderr)
+        return RUN_FAILED
     keys = ("porosity", "coordination", "E1", "E2", "n_grains", "n_contacts", "wall_time_s")
     print(json.dumps({k: summary[k] for k in keys}, indent=2))
     return 0

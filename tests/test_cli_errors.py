@@ -1,0 +1,53 @@
+"""A run that cannot converge or blows up ends like a bad input: one line on stderr
+naming the cause and the knobs, a non-zero exit status, the last checkpoint kept."""
+import subprocess
+import sys
+
+import pytest
+
+from taichi_dem.cli import RUN_FAILED
+
+BASE = ["biaxial", "--grains", "30", "--shape", "disk", "--a2", "1.0", "--threads", "1",
+        "--quiet", "--no-pictures", "--checkpoint-every", "1e-6"]
+
+
+def _run(tmp_path, toml, extra=()):
+    scene = tmp_path / "scene.toml"
+    scene.write_text(toml)
+    out = tmp_path / "out"
+    run = subprocess.run([sys.executable, "-m", "taichi_dem", *BASE, "--scene", str(scene),
+                          "--out", str(out), *extra], capture_output=True, text=True, timeout=300)
+    return run, out
+
+
+def _error_lines(stderr):
+    # Taichi's own warnings ("[W ...]") may precede ours
+    return [line for line in stderr.splitlines() if not line.startswith("[")]
+
+
+@pytest.mark.parametrize("toml, words", [
+    ("[protocol]\nmax_cycles = 600\n", ["did not converge", "protocol.max_cycles"]),
+    ("[material]\nkn = 10.0\nwall_kn = 10.0\nkt = 5.0\nwall_kt = 5.0\n",
+     ["unstable run", "numerics.safety", "material.kn"]),
+])
+def test_failed_run_is_one_line_with_its_knobs_and_keeps_the_checkpoint(tmp_path, toml, words):
+    run, out = _run(tmp_path, toml)
+    assert run.returncode == RUN_FAILED != 0
+    lines = _error_lines(run.stderr)
+    assert len(lines) == 1 and lines[0].startswith("error: "), run.stderr
+    assert "Traceback" not in run.stderr
+    for word in words:
+        assert word in lines[0]
+    assert (out / "checkpoint.npz").exists() and str(out / "checkpoint.npz") in lines[0]
+    assert not (out / "summary.json").exists()
+
+
+def test_missing_gpu_is_a_clear_error_before_any_work(tmp_path):
+    from taichi_dem import runtime
+    if runtime._supported("cuda"):
+        pytest.skip("this machine has CUDA")
+    run, out = _run(tmp_path, "", ["--arch", "cuda"])
+    assert run.returncode == 2
+    lines = _error_lines(run.stderr)
+    assert len(lines) == 1 and "numerics.arch='cuda'" in lines[0] and "--arch gpu" in lines[0]
+    assert not (out / "checkpoint.npz").exists()
