@@ -64,7 +64,8 @@ class Engine:
                  pair_capacity=12, allow_unstable_dt=False):
         validate(material, "material.")
         validate(numerics, "numerics.")
-        runtime.init(numerics.arch, numerics.precision, numerics.threads)
+        # the arch that runs ('cpu' for --arch gpu on a machine without one) sets the tuning
+        self.arch = runtime.init(numerics.arch, numerics.precision, numerics.threads)
         self.real = real = runtime.real_type(numerics.precision)
         self.np_real = np.float64 if numerics.precision == "float64" else np.float32
         self.material, self.numerics = material, numerics
@@ -74,7 +75,7 @@ class Engine:
         self.damped = numerics.damping > 0
         nb, nd = assembly.n_bodies, assembly.n_disks
         self.nb, self.nd = nb, nd
-        cpu = numerics.arch == "cpu"
+        cpu = self.arch == "cpu"
         self.serial_light = cpu and nd < SERIAL_LIGHT
         self.serial_heavy = cpu and nd < SERIAL_HEAVY
         self.cycles_per_launch = numerics.cycles_per_launch or \

@@ -51,3 +51,23 @@ def test_missing_gpu_is_a_clear_error_before_any_work(tmp_path):
     lines = _error_lines(run.stderr)
     assert len(lines) == 1 and "numerics.arch='cuda'" in lines[0] and "--arch gpu" in lines[0]
     assert not (out / "checkpoint.npz").exists()
+
+
+def test_gpu_means_any_gpu_else_cpu_with_the_cpu_tuning():
+    """`arch='gpu'` on a machine without a GPU runs on the CPU, says so (`Engine.arch`)
+    and gets the CPU tuning (serial small loops), without re-initialising Taichi (an
+    engine built before stays usable)."""
+    import numpy as np
+    from taichi_dem import Assembly, Engine, Numerics, runtime
+    if any(runtime._supported(a) for a in runtime.GPU_ARCHES):
+        pytest.skip("this machine has a GPU")
+    a = Assembly.disks([[0.0, 0.0], [2.5e-3, 0.0]], [1e-3, 1e-3])
+    box = (-0.01, 0.01, -0.01, 0.01)
+    cpu = Engine(a, box, numerics=Numerics(arch="cpu"))
+    gpu = Engine(a, box, numerics=Numerics(arch="gpu"))
+    assert (cpu.arch, gpu.arch) == ("cpu", "cpu") and runtime.ran() == "cpu"
+    assert gpu.serial_light and gpu.serial_heavy
+    cpu.step(3)                      # still alive: no ti.init in between
+    assert np.isfinite(cpu.x.to_numpy()).all()
+    with pytest.raises(runtime.ArchError, match="--arch gpu"):
+        Engine(a, box, numerics=Numerics(arch="cuda"))
