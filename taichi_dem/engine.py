@@ -700,19 +700,49 @@ class Engine:
         """Raise InstabilityError if the state is non-finite or an overlap exceeds
         `max_overlap` of the equivalent radius of the smaller grain (not of the member
         disk: the tip members of a2 = 3 clumps are 0.085 R and at 400 kPa overlap by
-        their whole radius, which is 0.09 R of the grain)."""
+        their whole radius, which is 0.09 R of the grain).
+
+        The message names one cause, "cause: time step" (dt above the critical time
+        step, which only `allow_unstable_dt` lets through), else "cause: non-finite
+        state" (NaN or inf with a stable time step: a bad input state, two disks at the
+        same centre), else "cause: overlap" (contacts too soft for the stress they
+        carry, with the measured kN / (stress t))."""
         self._health(self.pairs)
-        bad, worst = self.health[0], self.health[1]
-        if bad or not math.isfinite(worst) or worst > max_overlap:
-            why = "non-finite positions or velocities" if bad else \
-                f"an overlap of {worst:.2f} of a grain radius"
+        # the kernel's flag misses NaN (Taichi's fast math folds `s != s` away): the body
+        # positions, where any NaN of the state arrives within two cycles, are summed here
+        bad = self.health[0] or not math.isfinite(float(self.x.to_numpy().sum()))
+        worst = self.health[1]
+        if not (bad or not math.isfinite(worst) or worst > max_overlap):
+            return
+        symptom = "non-finite positions or velocities" if bad or not math.isfinite(worst) \
+            else f"an overlap of {worst:.2f} of a grain radius"
+        head = f"unstable run at cycle {self.cycle}"
+        if self.dt_value > self.dt_critical:
             raise InstabilityError(
-                f"unstable run at cycle {self.cycle}: {why}. Likely causes: the time step "
-                f"dt={self.dt_value:.3e} s is too large for the stiffest contact or lightest "
-                f"body (critical {self.dt_critical:.3e} s), the servo gain / wall speed "
-                f"is too high, or the contacts are too soft for the applied stress "
-                f"(kN / stress too small). Lower numerics.safety or numerics.dt, "
-                f"protocol.max_wall_speed, or raise material.kn.")
+                f"{head}, cause: time step. dt={self.dt_value:.3e} s is "
+                f"{self.dt_value / self.dt_critical:.2f} times the critical time step "
+                f"sqrt(m_min/k_max)={self.dt_critical:.3e} s ({symptom}). Lower numerics.dt "
+                f"or use numerics.safety <= 1.")
+        if bad or not math.isfinite(worst):
+            raise InstabilityError(
+                f"{head}, cause: non-finite state: {symptom} with dt "
+                f"{self.dt_value / self.dt_critical:.2f} of its critical value. Look for NaN "
+                f"or inf in the state given to the engine, or two disks with the same "
+                f"centre (no contact normal).")
+        length = np.array([self.wall_pos[TOP] - self.wall_pos[BOTTOM]] * 2 +
+                          [self.wall_pos[RIGHT] - self.wall_pos[LEFT]] * 2)
+        measured = self.wall_force.to_numpy() / (length * self.material.thickness)
+        servo = self.wall_servo.to_numpy() == 1
+        stress = float(max(self.wall_target.to_numpy()[servo].max(initial=0.0),
+                           measured.max(initial=0.0)))
+        ratio = f"{self.material.kn / (stress * self.material.thickness):.3g}" if stress > 0 \
+            else "unknown (no wall stress)"
+        raise InstabilityError(
+            f"{head}, cause: overlap: {symptom} (limit {max_overlap}). The contacts are too "
+            f"soft for the stress they carry: kN / (stress t) = {ratio} (the paper's 150 "
+            f"gives overlaps of about 1 % of a radius). Raise material.kn or lower the "
+            f"confining stress; a servo that overshoots (lower protocol.max_wall_speed) "
+            f"gives the same symptom.")
 
     # ------------------------------------------------------------ state copy
     _STATE_FIELDS = ("x", "v", "f", "angle", "w", "torque", "wall_pos", "wall_vel", "wall_servo",

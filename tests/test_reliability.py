@@ -95,8 +95,9 @@ def test_near_critical_time_step_is_stable_and_beyond_stops_cleanly():
             e.check_health()
             assert np.all(np.isfinite(e.x.to_numpy()))
         else:
-            with pytest.raises(InstabilityError, match="time step"):
+            with pytest.raises(InstabilityError, match="cause: time step") as why:
                 e.step(3000)
+            assert "1.50 times the critical" in str(why.value)
 
 
 STIFF = Material(kn=1.5e9, kt=1.0e9, wall_kn=1.5e9, wall_kt=1.0e9, mu=0.0)   # kN x 100
@@ -114,9 +115,19 @@ def test_stiff_contacts_and_high_stress_confine_without_blow_up(material, stress
 
 
 def test_10_mpa_on_paper_contacts_stops_cleanly():
-    """kN / sigma = 1.5: overlaps would exceed the radii; the run stops with the cause."""
-    with pytest.raises(InstabilityError, match="kN / stress"):
+    """kN / sigma = 1.5: overlaps would exceed the radii; the run stops with the cause
+    (the time step is the stable default)."""
+    with pytest.raises(InstabilityError, match="cause: overlap") as why:
         compacted_disks(n=150, seed=6, stress=1e7, material=Material(mu=0.0))
+    assert "kN / (stress t) = 1.5 " in str(why.value)
+
+
+def test_non_finite_state_stops_with_its_cause():
+    """Two disks on the same centre have no contact normal: NaN forces at a stable dt."""
+    x = [[0.0, 0.0], [0.0, 0.0], [3 * R, 0.0]]
+    e = Engine(Assembly.disks(x, [R] * 3), (-0.01, 0.01, -0.01, 0.01), Material(mu=0.0))
+    with pytest.raises(InstabilityError, match="cause: non-finite state"):
+        e.step(256)
 
 
 @pytest.mark.parametrize("mu", [0.0, 10.0])
