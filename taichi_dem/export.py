@@ -6,7 +6,7 @@ means of the members', its overlap the largest member overlap, `n_sub` the membe
 """
 import numpy as np
 
-from . import measure
+from . import interior, measure
 from .outputs import write_csv, write_json
 
 COLUMNS = ("a", "b", "cx", "cy", "nx", "ny", "theta", "theta_a", "theta_b",
@@ -69,7 +69,8 @@ def fabric(table, n_grains, volume):
 
 
 def sample_description(e, table, scene):
-    """The sample JSON of REFERENCE section 5 for engine `e` and its contact table."""
+    """The sample JSON of REFERENCE section 5 for engine `e` and its contact table, and
+    (an extension) `interior`: the same measures away from the walls (`interior.describe`)."""
     v = measure.volume(e)
     g = scene.grains
     return dict(volume=v, n_grains=e.nb, n_contacts=len(table["a"]), kn=e.material.kn,
@@ -77,7 +78,8 @@ def sample_description(e, table, scene):
                 radius=g.radius, stress=table_stress(table, v),
                 porosity=measure.porosity(e), coordination=2.0 * len(table["a"]) / e.nb,
                 clump_disks=int(e.nd // e.nb) if e.clumped else 1,
-                thickness=e.material.thickness)
+                thickness=e.material.thickness,
+                interior=interior.describe(e, table, interior.default_margin(scene, measure.box(e))))
 
 
 def write_contact_table(path, e, scene):

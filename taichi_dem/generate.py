@@ -65,3 +65,31 @@ def spatial_order(x, cell):
     row = np.floor((x[:, 1] - x[:, 1].min()) / cell)
     col = np.floor((x[:, 0] - x[:, 0].min()) / cell)
     return np.lexsort((x[:, 0], col, row))
+
+
+def dilation_without_overlap(x, radii, box):
+    """Smallest factor s >= 1 such that the centres `x` (n, 2) and the walls `box`
+    (xmin, xmax, ymin, ymax), scaled by s about the box centre, leave no two disks and no
+    disk and wall overlapping (pairs found with a KD-tree within 2 max(radii))."""
+    from scipy.spatial import cKDTree
+    x, radii = np.asarray(x, float), np.asarray(radii, float)
+    centre = np.array([0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3])])
+    pairs = cKDTree(x).query_pairs(2 * radii.max(), output_type="ndarray")
+    s = 1.0
+    if len(pairs):
+        d = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1)
+        s = max(s, float(np.max((radii[pairs[:, 0]] + radii[pairs[:, 1]]) / d)))
+    # scaled, the gap of a disk to the wall of its side is s (half - |x - centre|) - r
+    half = np.array([0.5 * (box[1] - box[0]), 0.5 * (box[3] - box[2])])
+    room = half[None, :] - np.abs(x - centre)
+    if np.any(room <= 0):
+        raise ValueError("a disk centre lies on or outside the box")
+    return max(s, float(np.max(radii[:, None] / room)))
+
+
+def dilate(x, box, factor):
+    """Centres and box scaled by `factor` about the box centre."""
+    centre = np.array([0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3])])
+    x = centre + factor * (np.asarray(x, float) - centre)
+    lo, hi = centre - factor * (centre - [box[0], box[2]]), centre + factor * ([box[1], box[3]] - centre)
+    return x, (float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1]))

@@ -53,23 +53,37 @@ def compact_affinely(engine, stress, rate, *, handover=0.5, max_cycles=1_000_000
         engine.set_affine_compaction(0.0)
 
 
+ALL_WALLS = (LEFT, RIGHT, BOTTOM, TOP)
+
+
+def across_walls(alignment):
+    """The walls that close across the major axes of grains aligned at `alignment`
+    (0: horizontal grains, the top and bottom walls; pi/2: vertical, the side walls)."""
+    return (BOTTOM, TOP) if abs(np.cos(alignment)) > abs(np.sin(alignment)) else (LEFT, RIGHT)
+
+
 def confine(engine, stress, *, alpha=0.5, max_speed=0.05, approach_factor=1.0, tolerance=0.01,
             force_ratio=1e-4, speed=None, max_cycles=1_000_000, chunk=250, progress=None,
-            start=None, on_chunk=None):
-    """Servo all four walls to `stress` (Pa) until equilibrium.
+            start=None, on_chunk=None, walls=ALL_WALLS):
+    """Servo `walls` (default all four) to `stress` (Pa) until equilibrium; the others
+    stand still.
 
-    Equilibrium: every wall within `tolerance` of the target and the unbalanced force
-    ratio below `force_ratio` (or, if `speed` is given, every body slower than `speed`
-    m/s). Returns the number of cycles run. `start`: the cycle the phase began at (to
-    resume it); `on_chunk(start)` is called after every unconverged chunk (checkpoints).
+    Equilibrium: every servo wall within `tolerance` of the target and the unbalanced
+    force ratio below `force_ratio` (or, if `speed` is given, every body slower than
+    `speed` m/s; `force_ratio=math.inf` asks for the stress alone). Returns the number
+    of cycles run. `start`: the cycle the phase began at (to resume it);
+    `on_chunk(start)` is called after every unconverged chunk (checkpoints).
     """
-    for wall in (LEFT, RIGHT, BOTTOM, TOP):
-        engine.set_wall_servo(wall, stress, alpha=alpha, max_speed=max_speed,
-                              approach_factor=approach_factor)
+    for wall in ALL_WALLS:
+        if wall in walls:
+            engine.set_wall_servo(wall, stress, alpha=alpha, max_speed=max_speed,
+                                  approach_factor=approach_factor)
+        else:
+            engine.set_wall_velocity(wall, 0.0)
     start = engine.cycle if start is None else start
     while engine.cycle - start < max_cycles:
         engine.step(chunk)
-        err = stress_error(engine, stress)
+        err = stress_error(engine, stress, walls)
         if speed is None:
             still = measure.unbalanced_force_ratio(engine)
             done = still < force_ratio
