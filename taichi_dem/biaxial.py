@@ -12,7 +12,6 @@ does all of it and writes the outputs of REFERENCE section 5.
 """
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass, field, replace
 
@@ -24,21 +23,7 @@ from .clump_shape import make_clump, default_disks
 from .engine import Engine, LEFT, RIGHT, BOTTOM, TOP, WALL_NAMES
 from .generate import SIZE_MIX
 
-
-class Progress:
-    """Prints one status line per phase to stderr at most every `interval` seconds."""
-
-    def __init__(self, enabled=True, interval=2.0, stream=sys.stderr):
-        self.enabled, self.interval, self.stream = enabled, interval, stream
-        self._last = 0.0
-
-    def __call__(self, phase, cycles, **values):
-        now = time.monotonic()
-        if not self.enabled or now - self._last < self.interval:
-            return
-        self._last = now
-        text = " ".join(f"{k}={v:.3g}" for k, v in values.items())
-        print(f"[{phase}] cycle {cycles} {text}", file=self.stream, flush=True)
+from .progress import Progress  # noqa: F401  (also importable from here)
 
 
 @dataclass
@@ -115,20 +100,28 @@ def _confine(e, scene, phase, progress, start=None, on_chunk=None):
     p = scene.protocol
     speed = p.speed if p.equilibrium == "speed" else None
 
+    targets = dict(stress_error=p.stress_tolerance, criterion=speed or p.force_ratio)
+    last = {}
+
     def report(cycles, err, value):
-        progress(phase, cycles, stress_error=err, criterion=value)
+        last.update(stress_error=err, criterion=value)
+        progress(phase, cycles, engine=e, targets=targets, **last)
 
     start = e.cycle if start is None else start
     if p.affine_speed > 0:
         diameter = 2 * float(e.size.to_numpy().mean())
-        protocol.compact_affinely(e, p.confinement, p.affine_speed / diameter,
-                                  max_cycles=p.max_cycles, start=start, on_chunk=on_chunk,
-                                  progress=lambda c, bulk, poro: progress(
-                                      f"{phase} (affine)", c, bulk_stress=bulk, porosity=poro))
-    return protocol.confine(e, p.confinement, alpha=p.servo_alpha, max_speed=p.max_wall_speed,
-                            approach_factor=p.approach_factor, tolerance=p.stress_tolerance, force_ratio=p.force_ratio,
-                            speed=speed, max_cycles=p.max_cycles, progress=report,
-                            start=start, on_chunk=on_chunk)
+        n = protocol.compact_affinely(e, p.confinement, p.affine_speed / diameter,
+                                      max_cycles=p.max_cycles, start=start, on_chunk=on_chunk,
+                                      progress=lambda c, bulk, poro: progress(
+                                          f"{phase} (affine)", c, engine=e, targets=dict(bulk_stress=0.5),
+                                          bulk_stress=bulk, porosity=poro))
+        progress(f"{phase} (affine)", n, engine=e, final=True)
+    n = protocol.confine(e, p.confinement, alpha=p.servo_alpha, max_speed=p.max_wall_speed,
+                         approach_factor=p.approach_factor, tolerance=p.stress_tolerance, force_ratio=p.force_ratio,
+                         speed=speed, max_cycles=p.max_cycles, progress=report,
+                         start=start, on_chunk=on_chunk)
+    progress(phase, n, engine=e, targets=targets, final=True, **last)
+    return n
 
 
 def _rng_state(rng):
@@ -287,7 +280,9 @@ def strain_test(sample, axis="y", strain=None, rate=None, record_every=None, pro
         e.step(n)
         done += n
         record()
-        progress(f"{axis}-loading", done, axial_strain=rows[-1][1], q=rows[-1][6])
+        progress(f"{name} ({axis}-loading)" if name else f"{axis}-loading", done, engine=e,
+                 targets=dict(axial_strain=strain), total=total, final=done >= total,
+                 axial_strain=rows[-1][1], q=rows[-1][6], volumetric_strain=rows[-1][3])
         if checkpoint is not None and checkpoint.due() and done < total:
             meta = dict(length0=length0, width0=width0, done=done,
                         spent=time.perf_counter() - t0, box0=list(measure.box(e)))
@@ -303,14 +298,16 @@ def strain_test(sample, axis="y", strain=None, rate=None, record_every=None, pro
 
 def _snapshot(path, e, table, title):
     """Picture of the grains coloured by orientation with force chains (offscreen)."""
-    from viz.render import render_snapshot
+    from viz.render import render_frame
+    from viz.compose import save_snapshot
     state = body_state(e)
     x = state["x"]
     contacts = dict(centre_a=x[table["a"]], centre_b=x[table["b"]], fn=table["fn"])
-    render_snapshot(path, box=tuple(state["box"]), disk_xy=state["disk_xy"],
-                    disk_r=state["disk_r"], disk_grain=state["disk_body"],
-                    orientation=state["angle"], contacts=contacts, title=title,
-                    size=(1600, 800))
+    img = render_frame(box=tuple(state["box"]), disk_xy=state["disk_xy"],
+                       disk_r=state["disk_r"], disk_grain=state["disk_body"],
+                       orientation=state["angle"], contacts=contacts, size=(1600, 800))
+    fmax = float(np.max(table["fn"])) if len(table["fn"]) else None
+    save_snapshot(path, img, title=title, force_max=fmax, orientation_key=e.clumped)
 
 
 def _load_curve(path):
@@ -337,6 +334,9 @@ def run_biaxial(scene, out, progress=None, pictures=True, resume=False, checkpoi
     if not resume and (out / "summary.json").exists():
         (out / "summary.json").unlink()       # a fresh run: "summary exists" means finished
     progress = progress or Progress()
+    if scene.video.phases:                    # videos of the run (a run without pays nothing)
+        from .recording import PhaseRecorder
+        progress = PhaseRecorder(progress, out / "video", scene)
     start = time.perf_counter()
     saved = Checkpoint(out / "checkpoint.npz").load() if resume else None
     if saved is not None and saved["meta"].get("scene") != scene.to_dict():
@@ -397,6 +397,8 @@ def run_biaxial(scene, out, progress=None, pictures=True, resume=False, checkpoi
                                 wall_time_s=result.wall_time_s)
         if name == "full":
             write_state("final", body_state(e))
+    if hasattr(progress, "close"):
+        progress.close()                      # ends the bar; finishes the videos
     for name, result in tests.items():
         timings[f"{name}_test_s"] = result.wall_time_s
     full = tests.get("full")

@@ -22,14 +22,20 @@ class SceneError(ValueError):
     """A scene parameter is missing, unknown, of the wrong type or out of range."""
 
 
-def _spec(default, lo=-INF, hi=INF, kind=float, choices=None, open_lo=False, doc=""):
-    """A dataclass field with its accepted range, checked by `validate`."""
+def _spec(default, lo=-INF, hi=INF, kind=float, choices=None, open_lo=False, doc="", check=None):
+    """A dataclass field with its accepted range, checked by `validate`; `check(name,
+    value)`: a further test that raises SceneError (e.g. a list of names in a string)."""
     return field(default=default, metadata=dict(lo=lo, hi=hi, kind=kind, choices=choices,
-                                                open_lo=open_lo, doc=doc))
+                                                open_lo=open_lo, doc=doc, check=check))
 
 
 def _check(name, value, meta):
     kind, choices = meta["kind"], meta["choices"]
+    if meta.get("check") is not None:
+        if not isinstance(value, kind):
+            raise SceneError(f"{name}={value!r} must be a {kind.__name__}")
+        meta["check"](name, value)
+        return
     if choices is not None:
         if value not in choices:
             raise SceneError(f"{name}={value!r} is not one of {list(choices)}")
@@ -134,16 +140,49 @@ class Protocol:
     seed: int = _spec(0, 0, 2**63 - 1, kind=int, doc="random seed")
 
 
-_SECTIONS = {"material": Material, "grains": Grains, "numerics": Numerics, "protocol": Protocol}
+#: Phases a video can record (`video.phases`): the preparation and the three tests.
+VIDEO_PHASES = ("compaction", "confinement", "e2", "e1", "full")
+
+
+def video_phases(text):
+    """The phases named in a `video.phases` string ('e2,full' -> ('e2', 'full'))."""
+    return tuple(p.strip().lower() for p in text.split(",") if p.strip())
+
+
+def _check_phases(name, value):
+    bad = [p for p in video_phases(value) if p not in VIDEO_PHASES]
+    if bad:
+        raise SceneError(f"{name}={value!r}: {bad} not among the phases {list(VIDEO_PHASES)} "
+                         "(comma-separated; empty: no video)")
+
+
+@dataclass(frozen=True)
+class Video:
+    """Videos of the run (`recording.PhaseRecorder`): how it is recorded, not what it models."""
+    phases: str = _spec("", kind=str, check=_check_phases,
+                        doc="phases to record, comma-separated: compaction, confinement, e2, e1, "
+                            "full (empty: none)")
+    every: int = _spec(0, 0, 10**9, kind=int,
+                       doc="cycles between frames (0: 1,000 in the preparation, 1/100 of each test)")
+    every_strain: float = _spec(0.0, 0, 0.5, doc="axial strain between frames in the tests (0: use every)")
+    format: str = _spec("mp4", kind=str, choices=("mp4", "gif"), doc="video file format")
+    width: int = _spec(960, 320, 3840, kind=int, doc="frame width, pixels (the box takes half as much height)")
+    fps: int = _spec(24, 1, 120, kind=int, doc="frames per second of the video")
+    paraview: bool = _spec(False, kind=bool, doc="also a ParaView time series (.pvd of .vtp frames)")
+
+
+_SECTIONS = {"material": Material, "grains": Grains, "numerics": Numerics, "protocol": Protocol,
+             "video": Video}
 
 
 @dataclass(frozen=True)
 class Scene:
-    """A whole run: material, grains, numerics, protocol."""
+    """A whole run: material, grains, numerics, protocol (and how it is filmed: video)."""
     material: Material = field(default_factory=Material)
     grains: Grains = field(default_factory=Grains)
     numerics: Numerics = field(default_factory=Numerics)
     protocol: Protocol = field(default_factory=Protocol)
+    video: Video = field(default_factory=Video)
 
     def __post_init__(self):
         for name, cls in _SECTIONS.items():
