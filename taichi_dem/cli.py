@@ -9,6 +9,15 @@ import sys
 
 from .scene import Scene, SceneError
 
+def _flag(text):
+    """'true' / 'false' (also yes / no, 1 / 0) for a scene switch."""
+    value = {"true": True, "yes": True, "1": True, "false": False, "no": False, "0": False}.get(
+        text.strip().lower())
+    if value is None:
+        raise argparse.ArgumentTypeError(f"{text!r} is not true or false")
+    return value
+
+
 # option -> (section, key, type)
 _OPTIONS = {
     "a2": ("grains", "a2", float),
@@ -30,6 +39,13 @@ _OPTIONS = {
     "precision": ("numerics", "precision", str),
     "arch": ("numerics", "arch", str),
     "threads": ("numerics", "threads", int),
+    "video": ("video", "phases", str),
+    "video_every": ("video", "every", int),
+    "video_strain": ("video", "every_strain", float),
+    "video_format": ("video", "format", str),
+    "video_width": ("video", "width", int),
+    "video_fps": ("video", "fps", int),
+    "paraview": ("video", "paraview", lambda text: _flag(text)),
 }
 
 
@@ -40,7 +56,7 @@ def _parser():
     b = sub.add_parser("biaxial", help="prepare one sample and run its biaxial tests")
     b.add_argument("--scene", help="TOML scene file; options given here override it")
     b.add_argument("--out", required=True, help="output folder")
-    b.add_argument("--quiet", action="store_true", help="no progress lines")
+    b.add_argument("--quiet", action="store_true", help="no progress bar or lines")
     b.add_argument("--no-pictures", action="store_true", help="skip the PNG outputs")
     b.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.npz")
     b.add_argument("--checkpoint-every", type=float, default=180.0, metavar="SECONDS",
