@@ -22,7 +22,6 @@ from .assembly import Assembly
 from .clump_shape import make_clump, default_disks
 from .engine import Engine, LEFT, RIGHT, BOTTOM, TOP, WALL_NAMES
 from .generate import SIZE_MIX
-
 from .progress import Progress  # noqa: F401  (also importable from here)
 
 
@@ -124,16 +123,39 @@ def _confine(e, scene, phase, progress, start=None, on_chunk=None):
     return n
 
 
+def _closes_across(scene):
+    """Whether the confinement starts by closing the walls across aligned grains."""
+    g = scene.grains
+    return scene.protocol.approach == "across" and g.shape != "disk" and g.case != 1
+
+
+def _close_across(e, scene, progress, start=None, on_chunk=None):
+    """The walls across the grains' major axes (top and bottom for case 2, the sides for
+    case 3) servo to the confinement while the other two stand still: the replaced
+    grains close onto their flat sides first instead of being pressed tip to tip.
+    Stops when those walls carry the confinement; returns the cycles run."""
+    p = scene.protocol
+    walls = protocol.across_walls(0.0 if scene.grains.case == 2 else math.pi / 2)
+    return protocol.confine(e, p.confinement, alpha=p.servo_alpha, max_speed=p.max_wall_speed,
+                            approach_factor=p.approach_factor, tolerance=p.stress_tolerance,
+                            force_ratio=math.inf, max_cycles=p.max_cycles, walls=walls,
+                            start=start, on_chunk=on_chunk,
+                            progress=lambda c, err, value: progress("closing", c, stress_error=err))
+
+
 def _rng_state(rng):
     return json.loads(json.dumps(rng.bit_generator.state))
 
 
-def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=None):
+def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=None,
+                   observe=None):
     """Phases 1-4: random cloud, frictionless compaction, replacement, confinement.
 
     checkpoint: a `Checkpoint` saved between chunks when due; resume: a loaded
     checkpoint of phase 'compaction' or 'confinement' to continue from;
-    on_state(phase, arrays): called with the body state at the end of each phase.
+    on_state(phase, arrays): called with the body state at the end of each phase;
+    observe(phase, engine): called after every chunk of cycles of the compaction and
+    confinement (diagnostics such as the fabric's evolution; it must not change the state).
     """
     progress = progress or Progress(enabled=False)
     g, p, mat = scene.grains, scene.protocol, scene.material
@@ -154,6 +176,8 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
 
     def saver(phase, e, box0, t0, extra=None):
         def save(start):
+            if observe is not None:
+                observe(phase, e)
             if checkpoint is not None and checkpoint.due():
                 spent = dict(timings)
                 spent[f"{phase}_s"] = spent.get(f"{phase}_s", 0.0) + time.perf_counter() - t0
@@ -194,15 +218,26 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
         else:
             size_class = np.searchsorted([f * g.radius * 1.0001 for f, _ in SIZE_MIX], radii)
             angles = _orientations(g.case, g.n, rng)
-            clumps = Assembly.clumps(disks.x.to_numpy().astype(float), angles, templates,
-                                     size_class, mat.density, mat.thickness)
-            e = Engine(clumps, measure.box(disks), frictionless, scene.numerics)
+            x, box = disks.x.to_numpy().astype(float), measure.box(disks)
+            if p.release_overlaps:
+                x, box = generate.dilate(x, box, generate.dilation_without_overlap(
+                    x, disks.radius.to_numpy().astype(float), box))
+            clumps = Assembly.clumps(x, angles, templates, size_class, mat.density,
+                                     mat.thickness)
+            e = Engine(clumps, box, frictionless, scene.numerics)
             del disks
         timings["replacement_s"] = time.perf_counter() - t0
         e.set_friction(mu=p.confinement_mu)
         box0, start = list(measure.box(e)), None
     else:
         e, box0, start = resumed_engine(), resume["meta"]["box0"], resume["meta"]["start"]
+
+    if _closes_across(scene) and phase in (None, "compaction", "closing"):
+        t0 = time.perf_counter()
+        cycles["closing"] = _close_across(e, scene, progress, start,
+                                          saver("closing", e, box0, t0))
+        timings["closing_s"] = timings.get("closing_s", 0.0) + time.perf_counter() - t0
+        start = None
 
     t0 = time.perf_counter()
     cycles["confinement"] = _confine(e, scene, "confinement", progress, start,
@@ -356,7 +391,7 @@ def run_biaxial(scene, out, progress=None, pictures=True, resume=False, checkpoi
     checkpoint = SceneCheckpoint(out / "checkpoint.npz", checkpoint_every_s)
     write_state = lambda name, arrays: write_npz(out / "states" / f"{name}.npz", **arrays)
 
-    if phase in (None, "compaction", "confinement"):
+    if phase in (None, "compaction", "closing", "confinement"):
         sample = prepare_sample(scene, progress, checkpoint, saved, on_state=write_state)
         e = sample.engine
         write_npz(out / "states" / "equilibrium_state.npz", **sample.equilibrium)
@@ -420,6 +455,7 @@ def run_biaxial(scene, out, progress=None, pictures=True, resume=False, checkpoi
         a2=g.a2, case=g.case, shape=g.shape, n_grains=e.nb, n_disks=e.nd, seed=p.seed,
         porosity=described["porosity"], coordination=described["coordination"],
         n_contacts=described["n_contacts"], volume=described["volume"],
+        interior=described["interior"],
         E1=tests["E1"].modulus, E2=tests["E2"].modulus,
         nu12=tests["E1"].poisson, nu21=tests["E2"].poisson,
         stress_contacts=described["stress"], stress_walls=[[walls["xx"], 0.0], [0.0, walls["yy"]]],

@@ -120,6 +120,15 @@ class Protocol:
     max_wall_speed: float = _spec(0.2, 0, 100.0, open_lo=True, doc="servo wall speed cap, m/s")
     approach_factor: float = _spec(5.0, 1.0, 100.0,
                                    doc="speed cap factor for a servo wall that no grain touches")
+    release_overlaps: bool = _spec(True, kind=bool,
+                                   doc="before the replacement, dilate the compacted disk centres and "
+                                       "box just enough that no two disks overlap, so the grains fit "
+                                       "their voids with no initial overlap (false: at the compacted "
+                                       "centres, tips overlapping by the disks' overlaps)")
+    approach: str = _spec("across", kind=str, choices=("box", "across"),
+                          doc="how the servo walls bring the replaced grains together: 'box' all "
+                              "four walls at once, keeping the box shape; 'across' (cases 2, 3) "
+                              "first the two walls across the grains' major axes, then all four")
     affine_speed: float = _spec(0.0, 0, 100.0,
                                 doc="approach speed of grains one mean diameter apart in the affine "
                                     "pre-compaction of each confinement phase, m/s (0: walls only, "
