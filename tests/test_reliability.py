@@ -1,5 +1,6 @@
 """Reliability (issue 8): bad input, stability at the extremes, kill and resume."""
 import json
+import math
 import os
 import signal
 import subprocess
@@ -110,8 +111,16 @@ def test_stiff_contacts_and_high_stress_confine_without_blow_up(material, stress
     assert abs(s["xx"] - stress) / stress < 0.01
     assert abs(measure.contact_stress(e)[1, 1] - s["yy"]) / s["yy"] < 0.02
     pc = measure.pair_contacts(e)
-    # overlap scales as stress d / kN: mean about 0.013 R here (kN / stress = 150)
-    assert pc["overlap"].mean() < 0.03 * R and pc["overlap"].max() < 0.1 * R
+    # mean overlap from the wall stress alone: sum fn |l| = (s_xx + s_yy) V for
+    # frictionless disks, so <u> = (s_xx + s_yy) V / (kN sum |l|), 0.013 R here (kN / stress
+    # = 150); measured 0.0121 R, 8 % below (the larger grains carry more force): 15 %
+    x = e.x.to_numpy()
+    branch = np.linalg.norm(x[pc["j"]] - x[pc["i"]], axis=1)
+    expected = (s["xx"] + s["yy"]) * measure.volume(e) / (material.kn * branch.sum())
+    assert pc["overlap"].mean() == pytest.approx(expected, rel=0.15)
+    # the largest of N contact forces with an exponential tail is about ln(N) times the
+    # mean (ln 287 = 5.7); measured 3.7
+    assert pc["overlap"].max() < math.log(len(branch)) * expected
 
 
 def test_10_mpa_on_paper_contacts_stops_cleanly():
@@ -139,11 +148,24 @@ def test_friction_extremes_hold_the_confinement(mu):
     assert sigma[0, 0] == pytest.approx(1e5, rel=0.02)
 
 
-def test_single_grain_and_empty_box():
-    a = Assembly.disks([[0.0, 0.0]], [R])
-    e = Engine(a, (-2e-3, 2e-3, -2e-3, 2e-3))
-    e.step(100)
-    assert np.allclose(e.x.to_numpy(), 0.0) and measure.coordination(e) == 0.0
+def test_single_grain_bounces_off_a_wall_and_empty_box():
+    """One disk against the left wall, undamped: contact duration pi sqrt(m / k_wall),
+    elastic rebound, nothing touches it afterwards."""
+    v0 = 0.1
+    a = Assembly.disks([[-2e-3 + R + 1e-6, 0.0]], [R], v=[[-v0, 0.0]])
+    e = Engine(a, (-2e-3, 2e-3, -2e-3, 2e-3), Material(mu=0.45, wall_mu=0.45),
+               Numerics(damping=0.0, safety=0.02))
+    touching = []
+    for _ in range(400):
+        e.step()
+        touching.append(e.wall_force.to_numpy()[0] > 0)
+    m = e.mass.to_numpy()[0]
+    expected = math.pi * math.sqrt(m / e.material.wall_kn)
+    # counted in whole steps (dt = expected / 157): within two steps
+    assert abs(sum(touching) * e.dt - expected) < 2.5 * e.dt
+    v = measure.synchronous_velocities(e)[0][0]
+    assert v[0] == pytest.approx(v0, rel=1e-3) and abs(v[1]) < 1e-12
+    assert measure.coordination(e) == 0.0 and not touching[-1]
     with pytest.raises(SceneError, match="grains.n"):
         Scene.from_dict({"grains": {"n": 0}})
 
@@ -154,11 +176,19 @@ def test_large_initial_overlaps_are_pushed_apart_without_explosion():
     r = np.full(n, R)
     x = rng.uniform(0.005, 0.025, (n, 2))      # solid fraction 2.5: deep overlaps everywhere
     e = Engine(Assembly.disks(x, r), (0.0, 0.03, 0.0, 0.03), Material(mu=0.0), Numerics(safety=0.1))
-    e.step(20000)
+    stored = measure.elastic_energy(e)
+    for _ in range(10):      # damped: the energy only falls (an explosion would create some)
+        e.step(2000)
+        assert measure.kinetic_energy(e) + measure.elastic_energy(e) < stored
+    # the disks fill 0.70 of the box, below jamming (0.84): the overlaps left are those of
+    # collisions at the speeds left, sqrt(2) v_max sqrt(m / kN) at most (measured none;
+    # 9e-4 R at 20,000 cycles); the energy fell by 1.3e-8 (bound 1e-4)
     pc = measure.pair_contacts(e)
-    assert pc["overlap"].max(initial=0.0) < 0.05 * R
-    assert measure.max_speed(e) < 1.0
-    assert np.all(np.abs(e.x.to_numpy() - 0.015) < 0.016)   # nobody left the box
+    collision = math.sqrt(2) * measure.max_speed(e) * math.sqrt(e.mass.to_numpy().max() / e.material.kn)
+    assert pc["overlap"].max(initial=0.0) <= collision
+    assert measure.kinetic_energy(e) + measure.elastic_energy(e) < 1e-4 * stored
+    # nobody left the box, nor presses into a wall deeper than a collision does
+    assert np.all(np.abs(e.x.to_numpy() - 0.015) <= 0.015 - R + collision)
 
 
 def test_a2_3_clumps_reach_and_hold_confinement():
