@@ -288,19 +288,26 @@ RESULT_COLUMNS = (
     "E1_static_table", "E2_static_table", "E1_static_table_se", "E2_static_table_se",
     "model_case", "E1_kinematic_model", "E2_kinematic_model", "E1_static_model", "E2_static_model",
     "E1_kinematic_isotropic", "E2_kinematic_isotropic", "E1_static_isotropic", "E2_static_isotropic",
-    "phi_fit", "phi_fit_se", "phi_eq3", "wall_time_s")
+    "phi_fit", "phi_fit_se", "phi_eq3",
+    "density_interior", "porosity_interior", "coordination_interior",
+    "E1_kinematic_interior", "E2_kinematic_interior", "E1_static_interior", "E2_static_interior",
+    "wall_time_s")
 
 
 def sample_row(spec, folder):
     """One row of results.csv: the sample's summary and the predictions of both schemes,
-    from its own contact table and from the analytic distributions at its ``N/V``."""
+    from its own contact table (all of it, and its contacts in the interior region away
+    from the walls, over that region's volume) and from the analytic distributions at
+    the interior ``N/V`` (the box's where the table's JSON has no interior)."""
     import homogenize
     from homogenize.distributions import phi_eq3
+    from homogenize.schemes import from_contacts
     folder = Path(folder)
     summary = json.loads((folder / "summary.json").read_text())
     table = homogenize.read_contacts(folder / "contacts.csv")
     s = table.sample
     density = s["n_contacts"] / s["volume"]
+    inner = s.get("interior")
     row = dict(sample=spec.name, a2=spec.a2, case=spec.case, shape=spec.shape, seed=spec.seed,
                n_grains=summary["n_grains"], n_disks=summary["n_disks"],
                n_contacts=s["n_contacts"], volume=s["volume"], density=density,
@@ -309,6 +316,17 @@ def sample_row(spec, folder):
                peak_friction_angle_deg=summary.get("peak_friction_angle_deg"),
                inertial_number=summary.get("inertial_number"), model_case=spec.model_case,
                wall_time_s=summary.get("wall_time_s"))
+    if inner:
+        x0, x1, y0, y1 = inner["region"]
+        keep = ((table["cx"] >= x0) & (table["cx"] < x1) & (table["cy"] >= y0)
+                & (table["cy"] < y1))
+        row.update(density_interior=inner["density"], porosity_interior=inner["porosity"],
+                   coordination_interior=inner["coordination"])
+        for scheme in SCHEMES:
+            m = from_contacts(table.normals[keep], table.branch[keep], s["kn"], s["kt"],
+                              inner["volume"], scheme, groups=0)
+            row[f"E1_{scheme}_interior"], row[f"E2_{scheme}_interior"] = m.E1, m.E2
+    model_density = inner["density"] if inner else density
     for scheme in SCHEMES:
         m = homogenize.predict(table, scheme)
         row[f"E1_{scheme}_table"], row[f"E2_{scheme}_table"] = m.E1, m.E2
@@ -316,7 +334,7 @@ def sample_row(spec, folder):
         row[f"E1_{scheme}_table_se"] = se.get("E1")
         row[f"E2_{scheme}_table_se"] = se.get("E2")
         for tag, case in (("model", spec.model_case), ("isotropic", "isotropic")):
-            m = homogenize.model(spec.a2, case, density=density, radius=s["radius"],
+            m = homogenize.model(spec.a2, case, density=model_density, radius=s["radius"],
                                  kn=s["kn"], kt=s["kt"], scheme=scheme)
             row[f"E1_{scheme}_{tag}"], row[f"E2_{scheme}_{tag}"] = m.E1, m.E2
     fit = homogenize.fit_phi(table["theta"])
@@ -386,6 +404,13 @@ def _branch_model(dist, a2, radius, rng, n=40000, size_mix=True):
 def _density_curve(values, lo, hi, bins=60):
     d, e = np.histogram(values, bins=bins, range=(lo, hi), density=True)
     return 0.5 * (e[1:] + e[:-1]), d
+
+
+def _interior(row, key):
+    """``key_interior`` of a results row (the table's contacts away from the walls), or
+    ``key_table`` for samples whose contact table has no interior region."""
+    v = row.get(f"{key}_interior")
+    return row.get(f"{key}_table") if v is None or v == "" else v
 
 
 def make_figures(specs, rows, folders, figdir, log=print):
@@ -535,8 +560,10 @@ def make_figures(specs, rows, folders, figdir, log=print):
             add("static, Eq. 2", lambda r: mean(r["E1_static_model"], r["E2_static_model"]), dash)
             add("kinematic, isotropic", lambda r: mean(r["E1_kinematic_isotropic"], r["E2_kinematic_isotropic"]), dict(ls="-.", marker=None))
             add("static, isotropic", lambda r: mean(r["E1_static_isotropic"], r["E2_static_isotropic"]), dict(ls="-.", marker=None))
-            add("kinematic, table", lambda r: mean(r["E1_kinematic_table"], r["E2_kinematic_table"]), dot)
-            add("static, table", lambda r: mean(r["E1_static_table"], r["E2_static_table"]), dot)
+            add("kinematic, table (interior)", lambda r: mean(_interior(r, "E1_kinematic"),
+                                                              _interior(r, "E2_kinematic")), dot)
+            add("static, table (interior)", lambda r: mean(_interior(r, "E1_static"),
+                                                          _interior(r, "E2_static")), dot)
             g = group(rows, lambda r: mean(r["E1"], r["E2"]), "disk")
             if g:
                 t["E DEM disks"] = _series(g)
@@ -547,6 +574,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
                 add(f"{e} DEM", lambda r, e=e: r[e])
                 add(f"{e} kinematic", lambda r, e=e: r[f"{e}_kinematic_model"], dash)
                 add(f"{e} static", lambda r, e=e: r[f"{e}_static_model"], dash)
+                add(f"{e} static, table (interior)", lambda r, e=e: _interior(r, f"{e}_static"), dot)
             what = "E1, E2"
             paper = "paper Fig. 14"
         if t:
@@ -555,9 +583,9 @@ def make_figures(specs, rows, folders, figdir, log=print):
                                     title=f"case {case}: DEM and schemes")
             figs[f"moduli_case{case}"] = (
                 path, f"Case {case}: {what} of the DEM against the kinematic and static schemes "
-                      "from the analytic distributions at each sample's N/V (dashed; Eq. 2 and, "
-                      "dash-dotted, isotropic angles) and from the sample's own contact table "
-                      f"(dotted) ({paper}).")
+                      "from the analytic distributions at each sample's interior N/V (dashed; "
+                      "Eq. 2 and, dash-dotted, isotropic angles) and from the contacts of the "
+                      f"sample's own table in its interior region (dotted) ({paper}).")
     log(f"figures: {len(figs)} written to {figdir}")
     return figs
 
@@ -681,9 +709,10 @@ def trends(rows):
     g2 = group(rows, lambda r: r["E1"] / r["E2"], "clump", 2)
     if 3.0 in g2:
         ratio = g2[3.0][0]
-        add("Case 2 at a2 = 3.0: E1/E2 > 3", "E1/E2 greater than 3",
+        add("Case 2 at a2 = 3.0: E1/E2 > 3", "E1/E2 greater than 3 (E1, E2 52 % from their mean)",
             "shown" if ratio > 3 else "not shown",
-            f"E1/E2 = {ratio:.2f}; " + ", ".join(f"{a}: {v[0]:.2f}" for a, v in g2.items()))
+            f"E1/E2 = {ratio:.2f} (E1, E2 {100 * (ratio - 1) / (ratio + 1):.0f} % from their mean); "
+            + ", ".join(f"{a}: {v[0]:.2f}" for a, v in g2.items()))
     else:
         add("Case 2 at a2 = 3.0: E1/E2 > 3", "E1/E2 greater than 3", NT, "needs case 2 at a2 = 3.0")
 
@@ -707,6 +736,58 @@ def trends(rows):
         add("Eq. 7: E1(case 2) = E2(case 3)", "equal within about 5 % of their mean", NT,
             "needs cases 2 and 3 at the same a2")
 
+    # 5b. porosity of cases 2 and 3 close to each other (Fig. 11)
+    p2 = group(rows, lambda r: r["porosity"], "clump", 2)
+    p3 = group(rows, lambda r: r["porosity"], "clump", 3)
+    both = sorted(set(p2) & set(p3))
+    paper_p = "cases 2 and 3 very close (the box's 2:1 aspect does not matter)"
+    if both:
+        gaps = {a: abs(p2[a][0] - p3[a][0]) / (0.5 * (p2[a][0] + p3[a][0])) for a in both}
+        worst = max(gaps.values())
+        add("Porosity of cases 2 and 3 close", paper_p, "shown" if worst <= 0.05 else "not shown",
+            f"largest difference {100 * worst:.1f} % of their mean; "
+            + ", ".join(f"{a}: {p2[a][0]:.3f} / {p3[a][0]:.3f}" for a in both))
+    else:
+        add("Porosity of cases 2 and 3 close", paper_p, NT, "needs cases 2 and 3 at the same a2")
+
+    # 5c. along the grains E grows with a2; across it peaks near 1.56 (Fig. 12)
+    paper_g = "along the grains E increases with a2; across them it peaks at 1.56, then falls"
+    series = {}
+    for case, along, across in ((2, "E1", "E2"), (3, "E2", "E1")):
+        series[case] = ({a: v[0] for a, v in group(rows, lambda r, k=along: r[k], "clump", case).items()},
+                        {a: v[0] for a, v in group(rows, lambda r, k=across: r[k], "clump", case).items()})
+    testable = [c for c, (al, ac) in series.items()
+                if len(al) >= 3 and min(al) < 1.5 and max(al) > 1.6]
+    if testable:
+        words, ok = [], True
+        for c in testable:
+            al, ac = series[c]
+            a2s = sorted(al)
+            grows = all(al[x] < al[y] for x, y in zip(a2s, a2s[1:]))
+            peak = max(ac, key=ac.get)
+            ok &= grows and 1.2 <= peak <= 1.6
+            words.append(f"case {c}: along " + " < ".join(f"{al[a] / 1e6:.1f}" for a in a2s)
+                         + f" MPa ({'grows' if grows else 'does not grow'}), across peaks at a2 = {peak}")
+        add("Along the grains E grows, across it peaks at 1.56", paper_g,
+            "shown" if ok else "not shown", "; ".join(words))
+    else:
+        add("Along the grains E grows, across it peaks at 1.56", paper_g, NT,
+            "needs case 2 or 3 at three a2 spanning 1.5")
+
+    # 5d. Eq. 3: the fitted phi of P(theta) against (a2 - 1)/4 in cases 2, 3
+    from homogenize.distributions import phi_eq3
+    fits = {c: group(rows, lambda r: r.get("phi_fit"), "clump", c) for c in (2, 3)}
+    pairs = [(c, a, v[0], phi_eq3(a, c)) for c in (2, 3) for a, v in fits[c].items() if a > 1.0]
+    paper_3 = "P(theta) = (1 - phi cos 2 theta) / 2 pi, phi = (a2 - 1)/4 (sign flips for case 3)"
+    if pairs:
+        worst = max(abs(fit - eq3) for _, _, fit, eq3 in pairs)
+        add("Eq. 3 describes P(theta) in cases 2, 3", paper_3,
+            "shown" if worst <= 0.1 else "not shown",
+            f"largest |phi_fit - phi_eq3| = {worst:.2f}; "
+            + ", ".join(f"case {c} a2 = {a}: {fit:.2f} vs {eq3:.2f}" for c, a, fit, eq3 in pairs))
+    else:
+        add("Eq. 3 describes P(theta) in cases 2, 3", paper_3, NT, "needs cases 2 or 3 with a2 > 1")
+
     # 6. Eq. 2 needed for the kinematic scheme to show the fall of E beyond 1.5
     K2 = _case1_mean_E(rows, "E1_kinematic_model", "E2_kinematic_model")
     KI = _case1_mean_E(rows, "E1_kinematic_isotropic", "E2_kinematic_isotropic")
@@ -722,7 +803,7 @@ def trends(rows):
         add("Kinematic scheme needs Eq. 2 to show the fall of E beyond a2 = 1.5",
             "with Eq. 2 E falls beyond 1.5; isotropic angles do not",
             "shown" if fall2 and not falli else "not shown",
-            f"kinematic (E1 + E2)/2 from a2 = {lo} to {hi}, at each sample's N/V: Eq. 2 "
+            f"kinematic (E1 + E2)/2 from a2 = {lo} to {hi}, at each sample's interior N/V: Eq. 2 "
             f"{K2[lo] / 1e6:.2f} -> {K2[hi] / 1e6:.2f} MPa ({'falls' if fall2 else 'does not fall'}), "
             f"isotropic {KI[lo] / 1e6:.2f} -> {KI[hi] / 1e6:.2f} MPa ({'falls' if falli else 'does not fall'}); "
             f"DEM {E.get(lo, float('nan')) / 1e6:.2f} -> {E.get(hi, float('nan')) / 1e6:.2f} MPa "

@@ -129,9 +129,10 @@ def test_plan_disk_reference_once():
 
 
 def _row(a2, case, shape, E1, E2, porosity, kin, iso):
+    phi = {1: 0.0, 2: (a2 - 1) / 4, 3: -(a2 - 1) / 4}[case]
     return dict(a2=a2, case=case, shape=shape, seed=0, E1=E1, E2=E2, porosity=porosity,
                 E1_kinematic_model=kin, E2_kinematic_model=kin,
-                E1_kinematic_isotropic=iso, E2_kinematic_isotropic=iso)
+                E1_kinematic_isotropic=iso, E2_kinematic_isotropic=iso, phi_fit=phi + 0.03)
 
 
 def test_trends_judged_from_numbers():
@@ -156,6 +157,8 @@ def test_trends_judged_from_numbers():
                 r["E2"] = r["E1"] / 2
             if r["case"] == 3:
                 r["E2"] *= 1.2
+                r["porosity"] += 0.03                       # cases 2 and 3 apart
+                r["phi_fit"] = 0.0                          # no anisotropy of the normals
     status = {t["trend"]: t["status"] for t in study.trends(broken)}
     assert set(status.values()) == {"not shown"}, status
 
