@@ -33,6 +33,8 @@ import time
 
 __all__ = ["Progress", "SampleProgress", "eta_text"]
 
+_clock = time.monotonic      # the progress clock (tests replace it)
+
 
 def eta_text(seconds):
     """'ETA 1:05' style duration, 'ETA ?' when unknown."""
@@ -59,6 +61,7 @@ class _Phase:
         self.direction = {}           # value name -> +1 (falls to target) / -1 (rises)
         self.history = []             # (time, cycles, log-distance to the targets)
         self.cycles = 0
+        self.seen = None              # cycles of the last call
 
     def distance(self, values, targets):
         """Largest log-distance of a value from its target (0: all reached), or None."""
@@ -117,15 +120,16 @@ class Progress:
                  **values):
         if not self.enabled:
             return
-        now = time.monotonic()
+        now = _clock()
         if self._phase is None or self._phase.label != phase:
             self._close_bar()
             self._phase = _Phase(phase, now)
+        repeat, self._phase.seen = cycles == self._phase.seen, cycles
         if self.bar:
             self._update_bar(now, cycles, targets or {}, total, final, values)
             return
-        if final or now - self._last < self.interval:
-            return
+        if (final and repeat) or now - self._last < self.interval:
+            return              # a phase's closing call repeats its last line: not printed
         self._last = now
         text = " ".join(f"{k}={v:.3g}" for k, v in values.items())
         print(f"[{phase}] cycle {cycles} {text}", file=self.stream, flush=True)
