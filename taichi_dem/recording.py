@@ -160,7 +160,8 @@ class PhaseRecorder:
         a, b, fn = table["a"].astype(np.int64), table["b"].astype(np.int64), table["fn"]
         st = self.static
         scene = dict(box=tuple(box), disk_xy=xy, disk_r=st["r"], disk_grain=st["grain"],
-                     contacts=dict(centre_a=x[a], centre_b=x[b], fn=fn))
+                     contacts=dict(centre_a=x[a], centre_b=x[b], fn=fn),
+                     chain_width=0.2 * float(np.median(table["l"])) if len(fn) else None)
         if st["oriented"]:
             scene["orientation"] = angle
         img = rec.renderer.frame(**scene)

@@ -60,8 +60,6 @@ class FrameLayout:
         self.scene_offset = (0, self.title_h)
         self.fig = Figure(figsize=(W / dpi, H / dpi), dpi=dpi, facecolor="white")
         self.canvas = FigureCanvasAgg(self.fig)
-        self._image = self.fig.figimage(np.zeros((h, w, 3), np.uint8), xo=0, yo=bottom,
-                                        origin="upper", zorder=0)
         self._title = self.fig.text(0.5, 1 - 0.5 * self.title_h / H, "", ha="center",
                                     va="center", fontsize=1.15 * self.font)
         fy = lambda px: px / H   # noqa: E731  (figure fraction of a pixel height)
@@ -87,6 +85,20 @@ class FrameLayout:
             self._orient_ax = self._orientation_key(boxes["orientation"], orientation_cmap)
         if "force" in keys:
             self._force_ax, self._force_img = self._force_key(boxes["force"], chain_cmap)
+        self._pasted = []       # (row, col, pixels) drawn once, pasted on every frame
+        if self._orient_ax is not None:     # a static key: drawn once, then only pasted
+            self.canvas.draw()
+            self._pasted.append(self._grab(self._orient_ax))
+            self._orient_ax.remove()
+
+    def _grab(self, ax):
+        """The pixels of `ax` with its labels, as (row, col, array), from the last draw."""
+        box = ax.get_tightbbox(self.canvas.get_renderer())
+        W, H = self.size
+        c0, c1 = max(0, int(box.x0) - 2), min(W, int(np.ceil(box.x1)) + 2)
+        r0, r1 = max(0, int(H - box.y1) - 2), min(H, int(np.ceil(H - box.y0)) + 2)
+        pixels = np.asarray(self.canvas.buffer_rgba())[r0:r1, c0:c1, :3].copy()
+        return r0, c0, pixels
 
     # -- keys
     def _orientation_key(self, box, cmap):
@@ -100,7 +112,7 @@ class FrameLayout:
         ax.set_yticks([])
         ax.set_xticks([0, 45, 90, 135, 180])
         ax.tick_params(labelsize=0.85 * self.font, length=2, pad=1)
-        ax.set_xlabel("grain major axis angle (deg, modulo 180)", fontsize=0.9 * self.font, labelpad=1)
+        ax.set_xlabel("grain major axis (deg, mod 180)", fontsize=0.9 * self.font, labelpad=1)
         from matplotlib.transforms import ScaledTranslation, blended_transform_factory
         ellipse = MPath.unit_circle().transformed(Affine2D().scale(1.0, 0.42))
         above = blended_transform_factory(ax.transData, ax.transAxes) + ScaledTranslation(
@@ -118,7 +130,7 @@ class FrameLayout:
                         extent=(0, 1, 0, 1), interpolation="nearest")
         ax.set_yticks([])
         ax.tick_params(labelsize=0.85 * self.font, length=2, pad=1)
-        ax.set_xlabel("force chains: normal contact force (N)", fontsize=0.9 * self.font, labelpad=1)
+        ax.set_xlabel("force chains: normal force (N)", fontsize=0.9 * self.font, labelpad=1)
         return ax, img
 
     def _set_force_max(self, fmax):
@@ -205,14 +217,17 @@ class FrameLayout:
         if img.shape[:2] != self.scene_size[::-1]:
             raise ValueError(f"scene image is {img.shape[1]}x{img.shape[0]}, the layout expects "
                              f"{self.scene_size[0]}x{self.scene_size[1]}")
-        self._image.set_data(img[..., :3])
         self._title.set_text(title or "")
         self._set_force_max(force_max)
         if self.panel and curve is not None:
             self._update_panel(curve, cursor)
         self.canvas.draw()
-        out = np.asarray(self.canvas.buffer_rgba())[..., :3]
-        return np.ascontiguousarray(out)
+        out = np.array(np.asarray(self.canvas.buffer_rgba())[..., :3])
+        for r0, c0, pixels in self._pasted:
+            out[r0:r0 + pixels.shape[0], c0:c0 + pixels.shape[1]] = pixels
+        c0, r0 = self.scene_offset      # the scene's pixels untouched (no resampling)
+        out[r0:r0 + img.shape[0], c0:c0 + img.shape[1]] = img[..., :3]
+        return out
 
 
 def save_snapshot(path, scene_img, *, title=None, force_max=None, orientation_key=True,
