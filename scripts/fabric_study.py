@@ -55,12 +55,6 @@ def sliding_share(e, tol=1e-6):
     return float(np.mean(np.abs(pc["ft"]) >= (1 - tol) * e.material.mu * pc["fn"]))
 
 
-def secant(curve, strain):
-    """Secant modulus (Pa) from the start of a test to axial strain `strain`."""
-    ea, sa = curve["axial_strain"], curve["sigma_axial"]
-    return float((np.interp(strain, ea, sa) - sa[0]) / strain)
-
-
 def table_moduli(e, scene):
     table = export.grain_contacts(e)
     n = np.stack([table["nx"], table["ny"]], axis=1)
@@ -111,7 +105,7 @@ def run(args):
         test = strain_test(sample, axis=axis, strain=args.strain)
         for s in STRAINS:
             if s <= args.strain + 1e-12:
-                result[f"{name}_{s * 100:g}pct"] = secant(test.curve, s)
+                result[f"{name}_{s * 100:g}pct"] = test.secant(s)
         result[name] = test.modulus
         result[f"sliding_{name}"] = sliding_share(e)
         result[f"order_after_{name}"] = orientation_order(e.angle.to_numpy().astype(float), args.case)[0]

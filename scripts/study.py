@@ -289,6 +289,7 @@ RESULT_COLUMNS = (
     "model_case", "E1_kinematic_model", "E2_kinematic_model", "E1_static_model", "E2_static_model",
     "E1_kinematic_isotropic", "E2_kinematic_isotropic", "E1_static_isotropic", "E2_static_isotropic",
     "phi_fit", "phi_fit_se", "phi_eq3",
+    "E1_initial", "E2_initial",
     "density_interior", "porosity_interior", "coordination_interior",
     "E1_kinematic_interior", "E2_kinematic_interior", "E1_static_interior", "E2_static_interior",
     "wall_time_s")
@@ -326,6 +327,10 @@ def sample_row(spec, folder):
             m = from_contacts(table.normals[keep], table.branch[keep], s["kn"], s["kt"],
                               inner["volume"], scheme, groups=0)
             row[f"E1_{scheme}_interior"], row[f"E2_{scheme}_interior"] = m.E1, m.E2
+    from taichi_dem.biaxial import INITIAL_STRAIN, secant_modulus
+    for name in ("E1", "E2"):     # from the curves: also for samples run before the key
+        row[f"{name}_initial"] = secant_modulus(
+            read_csv_columns(folder / f"{name.lower()}_test.csv"), INITIAL_STRAIN)
     model_density = inner["density"] if inner else density
     for scheme in SCHEMES:
         m = homogenize.predict(table, scheme)
@@ -712,7 +717,10 @@ def trends(rows):
         add("Case 2 at a2 = 3.0: E1/E2 > 3", "E1/E2 greater than 3 (E1, E2 52 % from their mean)",
             "shown" if ratio > 3 else "not shown",
             f"E1/E2 = {ratio:.2f} (E1, E2 {100 * (ratio - 1) / (ratio + 1):.0f} % from their mean); "
-            + ", ".join(f"{a}: {v[0]:.2f}" for a, v in g2.items()))
+            + ", ".join(f"{a}: {v[0]:.2f}" for a, v in g2.items())
+            + "".join(f"; at 0.1 % strain {v[0]:.2f}" for a, v in group(
+                rows, lambda r: r["E1_initial"] / r["E2_initial"] if r.get("E2_initial") else None,
+                "clump", 2).items() if a == 3.0))
     else:
         add("Case 2 at a2 = 3.0: E1/E2 > 3", "E1/E2 greater than 3", NT, "needs case 2 at a2 = 3.0")
 

@@ -59,6 +59,17 @@ class StrainTest:
         c = self.curve
         return float((c["sigma_axial"][-1] - c["sigma_axial"][0]) / c["axial_strain"][-1])
 
+    def secant(self, strain):
+        """Secant modulus (Pa) from the start of the test to axial strain `strain`."""
+        return secant_modulus(self.curve, strain)
+
+
+def secant_modulus(curve, strain):
+    """Secant modulus (Pa) of a test curve (columns axial_strain, sigma_axial) from its
+    start to axial strain `strain` (linear interpolation between records)."""
+    ea, sa = np.asarray(curve["axial_strain"]), np.asarray(curve["sigma_axial"])
+    return float((np.interp(strain, ea, sa) - sa[0]) / strain)
+
     @property
     def poisson(self):
         c = self.curve
@@ -260,6 +271,9 @@ def loading_rate(scene, inertial_number=None):
     return inertial_number / (d * math.sqrt(scene.material.density / p.confinement))
 
 
+#: Axial strain of the initial secant moduli reported beside the paper's 1 % ones.
+INITIAL_STRAIN = 0.001
+
 _CURVE = ("cycle", "axial_strain", "lateral_strain", "volumetric_strain", "sigma_axial",
           "sigma_lateral", "q")
 
@@ -457,6 +471,7 @@ def run_biaxial(scene, out, progress=None, pictures=True, resume=False, checkpoi
         n_contacts=described["n_contacts"], volume=described["volume"],
         interior=described["interior"],
         E1=tests["E1"].modulus, E2=tests["E2"].modulus,
+        E1_initial=tests["E1"].secant(INITIAL_STRAIN), E2_initial=tests["E2"].secant(INITIAL_STRAIN),
         nu12=tests["E1"].poisson, nu21=tests["E2"].poisson,
         stress_contacts=described["stress"], stress_walls=[[walls["xx"], 0.0], [0.0, walls["yy"]]],
         fabric=export.fabric(table, e.nb, described["volume"]),
