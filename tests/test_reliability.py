@@ -203,35 +203,76 @@ def test_a2_3_clumps_reach_and_hold_confinement():
     assert measure.contact_stress(e)[0, 0] == pytest.approx(s["xx"], rel=0.02)
 
 
-def test_float32_run_is_close_to_float64(tmp_path):
-    """The same compaction (fixed cycle count) in both precisions."""
-    code = """
+FLOAT32_RUN = """
 import json, sys
 import numpy as np
 from taichi_dem import Assembly, Engine, Material, Numerics, generate, measure, protocol
-rng = np.random.default_rng(8)
-r = generate.size_mix(150, 1e-3, rng)
-x, box = generate.random_cloud(r, 2.0, 0.35, rng)
-e = Engine(Assembly.disks(x, r), box, Material(mu=0.0), Numerics(precision=sys.argv[1]))
-try:
-    protocol.confine(e, 1e5, max_speed=0.5, max_cycles=15000)
-except protocol.ConvergenceError:
-    pass
-print(json.dumps({"porosity": measure.porosity(e), "stress": measure.wall_stress(e)["yy"],
-                  "ratio": measure.unbalanced_force_ratio(e)}))
+precision, state = sys.argv[1], sys.argv[2]
+R = 1e-3
+f32 = lambda a: np.asarray(a, float).astype(np.float32).astype(float)
+# head-on collision of two disks: contact duration (gap crossings interpolated), rebound
+v0 = 0.1
+a = Assembly.disks([[0.0, 0.0], [2 * R + 1e-5, 0.0]], [R, R], v=[[v0, 0], [-v0, 0]])
+e = Engine(a, (-0.01, 0.01, -0.01, 0.01), Material(mu=0.0),
+           Numerics(damping=0.0, safety=0.02, precision=precision))
+gap = [float(np.diff(e.x.to_numpy()[:, 0].astype(float))[0]) - 2 * R]
+for _ in range(300):
+    e.step()
+    gap.append(float(np.diff(e.x.to_numpy()[:, 0].astype(float))[0]) - 2 * R)
+gap = np.array(gap)
+k0 = int(np.argmax(gap < 0))
+k1 = len(gap) - 1 - int(np.argmax(gap[::-1] < 0))
+t_in = k0 - 1 + gap[k0 - 1] / (gap[k0 - 1] - gap[k0])
+t_out = k1 + gap[k1] / (gap[k1] - gap[k1 + 1])
+out = dict(duration=(t_out - t_in) * e.dt,
+           rebound=float(measure.synchronous_velocities(e)[0][1, 0] / v0))
+# 300 undamped, frictional steps of a kicked packing, the same start in both precisions
+if precision == "float64":
+    rng = np.random.default_rng(8)
+    r = generate.size_mix(150, R, rng)
+    x, box = generate.random_cloud(r, 2.0, 0.35, rng)
+    c = Engine(Assembly.disks(x, r), box, Material(mu=0.0), Numerics())
+    protocol.confine(c, 1e5, max_speed=0.5)
+    np.savez(state, x=f32(c.x.to_numpy()), r=f32(c.radius.to_numpy()), box=f32(measure.box(c)))
+s = np.load(state)
+p = Engine(Assembly.disks(s["x"], s["r"]), tuple(s["box"]), Material(mu=0.45),
+           Numerics(damping=0.0, precision=precision))
+p.v.from_numpy(f32(np.random.default_rng(0).normal(0, 2e-3, (p.nb, 2))).astype(p.np_real))
+p.step(300)
+out.update(elastic=measure.elastic_energy(p), stress=measure.contact_stress(p).tolist(),
+           mean_overlap=float(measure.pair_contacts(p)["overlap"].mean()), length=float(s["box"][1] - s["box"][0]))
+print(json.dumps(out))
 """
+
+
+def test_float32_run_is_close_to_float64(tmp_path):
+    """A two-disk collision and 300 steps of a kicked packing (walls fixed, no servo to
+    pull both back to the same stress), from the same float32-representable start."""
     script = tmp_path / "run.py"
-    script.write_text(code)
+    script.write_text(FLOAT32_RUN)
     out = {}
     for precision in ("float64", "float32"):
-        run = subprocess.run([sys.executable, str(script), precision], capture_output=True,
-                             text=True, timeout=600)
+        run = subprocess.run([sys.executable, str(script), precision, str(tmp_path / "state.npz")],
+                             capture_output=True, text=True, timeout=600)
         assert run.returncode == 0, run.stderr
         out[precision] = json.loads(run.stdout.strip().splitlines()[-1])
-    # float32 resolves positions to ~4e-9 m in a 0.05 m box: overlaps of ~1e-5 m carry
-    # 1e-4 relative noise; the packings diverge (chaos): measured porosity 3.6 % apart
-    assert out["float32"]["porosity"] == pytest.approx(out["float64"]["porosity"], rel=0.05)
-    assert out["float32"]["stress"] == pytest.approx(out["float64"]["stress"], rel=0.05)
+    m_eff = 0.5 * 2650 * math.pi * R**2
+    duration = math.pi * math.sqrt(m_eff / 1.5e7)
+    a, b = out["float64"], out["float32"]
+    # leapfrog at dt = t_c / 111: measured 4e-5 from the closed form in both precisions,
+    # float32 4e-8 from float64 (gaps of 1e-9 m read on steps of 9e-8 m)
+    assert a["duration"] == pytest.approx(duration, rel=2e-4)
+    assert b["duration"] == pytest.approx(a["duration"], rel=1e-5)
+    assert a["rebound"] == pytest.approx(1.0, abs=1e-4)
+    assert b["rebound"] == pytest.approx(1.0, abs=1e-3)   # measured 1.9e-4
+    # float32 resolves a position in the box to eps L (4e-9 m), 3e-4 of the mean overlap
+    # (1.3e-5 m): stresses and stored energy agree to that (measured 4.5e-5 of the mean
+    # stress, 1.5e-6 of the energy)
+    resolution = float(np.finfo(np.float32).eps) * a["length"] / a["mean_overlap"]
+    assert 1e-4 < resolution < 1e-3
+    sa, sb = np.array(a["stress"]), np.array(b["stress"])
+    assert np.abs(sb - sa).max() < resolution * np.trace(sa) / 2
+    assert b["elastic"] == pytest.approx(a["elastic"], rel=resolution)
 
 
 # ------------------------------------------------------- checkpoints, resume
