@@ -1,0 +1,48 @@
+"""The preparation keeps the initial fabric of cases 2 and 3 (issue 13, docs/fabric.md).
+
+Measured with the defaults (grains released from the disks' overlaps, walls closing
+across the grains first), a2 = 3.0, seed 0: orientation order S = <cos 2 (alpha - axis)>
+after the confinement 0.956 (case 2) and 0.917 (case 3) at 40 grains, 0.928 and 0.927 at
+500; the protocol before (tips overlapping, all four walls at once) gave 0.74 and 0.51 at
+40 grains, 0.63 and 0.45 at 500. The bound sits between the two.
+"""
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from taichi_dem import Scene, measure
+from taichi_dem.biaxial import prepare_sample
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+from fabric_study import orientation_order  # noqa: E402
+
+ORDER_BOUND = 0.85
+ANGLE_BOUND_DEG = 12.0
+
+
+@pytest.mark.parametrize("case", [2, 3])
+def test_preparation_keeps_the_grain_alignment(case):
+    scene = Scene().with_changes(grains=dict(n=40, a2=3.0, case=case),
+                                 protocol=dict(seed=0), numerics=dict(threads=1))
+    sample = prepare_sample(scene)
+    order, angle = orientation_order(sample.engine.angle.to_numpy().astype(float), case)
+    assert order > ORDER_BOUND, (order, angle)
+    assert angle < ANGLE_BOUND_DEG, (order, angle)
+    # the box's walls closed across the grains first: the box is long along them
+    x0, x1, y0, y1 = measure.box(sample.engine)
+    aspect = (x1 - x0) / (y1 - y0)
+    assert (aspect > 2.0 * 1.5) if case == 2 else (aspect < 2.0 / 1.5), aspect
+
+
+def test_orientation_order_of_known_angles():
+    """S = 1 for aligned grains, ~0 for random ones, cos 2 d for a uniform tilt d."""
+    rng = np.random.default_rng(0)
+    assert orientation_order(np.zeros(10), 2) == (pytest.approx(1.0), pytest.approx(0.0))
+    assert orientation_order(np.full(10, np.pi / 2), 3)[0] == pytest.approx(1.0)
+    assert orientation_order(np.full(10, np.pi), 2)[0] == pytest.approx(1.0)      # modulo pi
+    tilt = np.radians(20.0)
+    s, d = orientation_order(np.full(10, tilt), 2)
+    assert s == pytest.approx(np.cos(2 * tilt)) and d == pytest.approx(20.0)
+    assert abs(orientation_order(rng.uniform(0, np.pi, 20000), 2)[0]) < 0.03
