@@ -142,6 +142,9 @@ def main(argv=None):
 
     samples = out / "samples"
     folders = {s: samples / s.name for s in specs}
+    media_spec = None if args.no_media else study.media_sample(specs, args.media_sample)
+    if media_spec is not None and full > 0:   # its full test recorded as a continuous video
+        scenes[media_spec] = scenes[media_spec].with_changes(video={"phases": "full"})
     jobs, skipped, resumed = [], [], []
     try:
         for spec in specs:
@@ -168,13 +171,14 @@ def main(argv=None):
           f"{len(skipped)} finished and skipped, {len(jobs)} to run"
           + (f" ({len(resumed)} from their checkpoints)" if resumed else "") + f" on {where}"
           + (f", {threads} thread(s) each" if threads else ""), flush=True)
-    done_count = [0]
+    from taichi_dem.progress import SampleProgress
+    progress = SampleProgress(len(jobs), workers=args.workers)
 
     def report(res):
-        done_count[0] += 1
-        state = "done" if res["ok"] else f"FAILED (exit {res['returncode']}, see {res['folder']}/run.log)"
-        print(f"  [{done_count[0]}/{len(jobs)}] {Path(res['folder']).name}: {state} in "
-              f"{res['wall_s']:.1f} s", flush=True)
+        if not res["ok"]:
+            print(f"  {Path(res['folder']).name}: FAILED (exit {res['returncode']}, see "
+                  f"{res['folder']}/run.log)", file=sys.stderr, flush=True)
+        progress.finished(Path(res["folder"]).name, res["wall_s"], res["ok"])
 
     t_runs = time.perf_counter()
     results = []
@@ -183,10 +187,12 @@ def main(argv=None):
             if args.scheduler or args.dask:
                 results = study.run_dask(jobs, args.scheduler, args.workers, threads, report)
             else:
-                results = study.run_local(jobs, args.workers, report)
+                results = study.run_local(jobs, args.workers, report,
+                                          started=lambda folder: progress.started(Path(folder).name))
         except study.StudyError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
+    progress.close()
     runs_s = time.perf_counter() - t_runs
     failed = [Path(r["folder"]).name for r in results if not r["ok"]]
 
@@ -198,16 +204,12 @@ def main(argv=None):
     shots, video = {}, None
     if not args.no_media:
         done = [s for s in specs if study.finished(folders[s])]
-        pick = [s for s in done if s.name == args.media_sample] if args.media_sample else []
-        if args.media_sample and not pick:
+        if args.media_sample and not any(s.name == args.media_sample for s in done):
             print(f"warning: --media-sample {args.media_sample} is not a finished sample of this sweep",
                   file=sys.stderr)
-        if not pick and done:
-            case1 = [s for s in done if s.case == 1 and s.shape == "clump"] or done
-            top = max(s.a2 for s in case1)
-            pick = sorted((s for s in case1 if s.a2 == top), key=lambda s: s.seed)
-        if pick:
-            shots, video, _ = study.make_media(pick[0], folders[pick[0]], out / "media")
+        pick = study.media_sample(done, args.media_sample)
+        if pick is not None:
+            shots, video, _ = study.make_media(pick, folders[pick], out / "media")
     trend_list = study.trends(rows)
     settings = {"grains": grains, "full strain": full, "seeds": seeds, "a2": sorted(set(args.a2)),
                 "cases": sorted(set(args.cases)), "samples": len(rows),

@@ -141,6 +141,7 @@ def scene_for(spec, base):
 
 def _comparable(scene_dict):
     d = json.loads(json.dumps(scene_dict))
+    d.pop("video", None)        # a recorded video is how a sample ran, not what it models
     for section, key in RUNTIME_KEYS:
         d.get(section, {}).pop(key, None)
     return d
@@ -227,11 +228,17 @@ def run_sample(folder, toml_text, timeout=None, resume=False, checkpoint_every=N
                 wall_s=wall, host=platform.node(), log_tail=tail)
 
 
-def run_local(jobs, workers, report):
-    """Run ``jobs`` (argument tuples of :func:`run_sample`) with at most ``workers`` processes at a time."""
+def run_local(jobs, workers, report, started=None):
+    """Run ``jobs`` (argument tuples of :func:`run_sample`) with at most ``workers`` processes
+    at a time; ``started(folder)`` is called as each process starts (progress)."""
+    def run(job):
+        if started is not None:
+            started(job[0])
+        return run_sample(*job)
+
     results = []
     with ThreadPoolExecutor(max_workers=max(1, int(workers))) as pool:
-        futures = [pool.submit(run_sample, *job) for job in jobs]
+        futures = [pool.submit(run, job) for job in jobs]
         for fut in as_completed(futures):
             res = fut.result()
             report(res)
@@ -601,19 +608,38 @@ PHASES = (("compacted", "after frictionless compaction (disks of radius aR)"),
           ("final", "end of the full vertical biaxial test"))
 
 
+def media_sample(specs, name=None):
+    """The sample of the snapshots and video: the one called `name`, else the largest a2 of
+    case 1 (clumps), first seed; None if `specs` is empty."""
+    pick = [s for s in specs if s.name == name] if name else []
+    if not pick and specs:
+        case1 = [s for s in specs if s.case == 1 and s.shape == "clump"] or list(specs)
+        top = max(s.a2 for s in case1)
+        pick = sorted((s for s in case1 if s.a2 == top), key=lambda s: s.seed)
+    return pick[0] if pick else None
+
+
 def make_media(spec, folder, outdir, size=(1200, 600), hold=12, fps=12, log=print):
-    """Snapshots of each saved phase of one sample and a video holding each for ``hold``
-    frames (the engine saves phase states only, so the video steps from phase to phase:
-    it shows the sample's states, not a continuous motion)."""
+    """Snapshots of each saved phase of one sample (title and colour keys in margins) and
+    its video: the continuous video of the full test when the sample recorded one
+    (``video/full.mp4``, from ``[video] phases = "full"``), copied as
+    ``<sample>_full_test.mp4``; otherwise ``<sample>.mp4`` holding each phase state for
+    ``hold`` frames (a sample run without a video keeps its phase states only)."""
+    import contextlib
+    import shutil
+    from viz.compose import FrameLayout
     from viz.render import SnapshotRenderer
     from viz.video import VideoWriter
-    from viz._atomic import save_png
+    from viz._atomic import atomic_path, save_png
     folder, outdir = Path(folder), Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     table = read_csv_columns(folder / "contacts.csv")
     shots = {}
-    video = outdir / f"{spec.name}.mp4"
-    with SnapshotRenderer(size) as r, VideoWriter(video, fps=fps) as v:
+    recorded = folder / "video" / "full.mp4"
+    continuous = recorded.is_file()
+    video = outdir / (f"{spec.name}_full_test.mp4" if continuous else f"{spec.name}.mp4")
+    held = contextlib.nullcontext() if continuous else VideoWriter(video, fps=fps)
+    with SnapshotRenderer(size) as r, held as v:
         for phase, words in PHASES:
             f = folder / "states" / f"{phase}.npz"
             if not f.is_file():
@@ -621,25 +647,35 @@ def make_media(spec, folder, outdir, size=(1200, 600), hold=12, fps=12, log=prin
             st = dict(np.load(f))
             scene = dict(box=tuple(float(b) for b in st["box"]), disk_xy=st["disk_xy"],
                          disk_r=st["disk_r"], disk_grain=st["disk_body"])
-            if phase == "compacted" and spec.shape == "clump":
-                scene["plain_color"] = (170, 170, 200)
-            else:
+            oriented = not (phase == "compacted" and spec.shape == "clump") and spec.shape != "disk"
+            if oriented:
                 scene["orientation"] = st["angle"]
+            else:
+                scene["plain_color"] = (170, 170, 200)
+            fmax = None
             if phase == "equilibrium":
                 a = table["a"].astype(int)
                 ca = st["x"][a]
                 scene["contacts"] = dict(centre_a=ca, centre_b=ca + np.stack([table["lx"], table["ly"]], 1),
                                          fn=table["fn"])
                 scene["chain_width"] = 0.2 * float(np.median(table["l"]))   # strongest: 0.2 l
-            title = f"{spec.name}: {phase}"
-            frame = r.frame(title=title, **scene)
+                fmax = float(np.max(table["fn"])) if len(table["fn"]) else None
+            layout = FrameLayout(size, orientation_key=oriented, force_key=fmax is not None)
+            frame = layout.compose(r.frame(**scene), title=f"{spec.name}: {phase}", force_max=fmax)
             path = outdir / f"{phase}.png"
             save_png(path, frame)
             shots[phase] = (path, f"{phase}: {words}")
-            for _ in range(hold):
+            for _ in range(0 if continuous else hold):
                 v.append(frame)
-        n_frames = v.n_frames
-    log(f"media: {len(shots)} snapshots and a {n_frames}-frame video of {spec.name}")
+        n_frames = 0 if continuous else v.n_frames
+    if continuous:
+        import imageio
+        with atomic_path(video) as tmp:
+            shutil.copyfile(recorded, tmp)
+        with imageio.get_reader(video) as reader:
+            n_frames = reader.count_frames()
+    kind = "continuous video of the full test" if continuous else "video of the phase states"
+    log(f"media: {len(shots)} snapshots and a {n_frames}-frame {kind} of {spec.name}")
     return shots, video, n_frames
 
 
@@ -872,9 +908,12 @@ def write_report(out, rows, figs, shots, video, trend_list, settings, failed):
     md += ["## Snapshots and video", ""]
     for key, (path, caption) in shots.items():
         md += [f"![{key}]({rel(path)})", "", caption, ""]
+    continuous = bool(video) and Path(video).stem.endswith("_full_test")
+    words = ("the full biaxial test as it ran (frames recorded by the engine, with q and the "
+             "volumetric strain so far)" if continuous else
+             "each saved phase state held for a second (the sample recorded no video)")
     if video:
-        md += [f"Video: [{rel(video)}]({rel(video)}), each saved phase state held for a second "
-               "(the engine keeps phase states, not a time series).", ""]
+        md += [f"Video: [{rel(video)}]({rel(video)}), {words}.", ""]
     write_text(out / "report.md", "\n".join(md))
 
     e = html.escape
@@ -907,8 +946,8 @@ def write_report(out, rows, figs, shots, video, trend_list, settings, failed):
         h.append(f"<figure><img src='{e(rel(path))}' alt='{e(key)}'><figcaption>{e(caption)}"
                  "</figcaption></figure>")
     if video:
-        h.append(f"<video controls src='{e(rel(video))}' style='max-width:100%'></video><p>Each "
-                 "saved phase state held for a second.</p>")
+        h.append(f"<video controls src='{e(rel(video))}' style='max-width:100%'></video>"
+                 f"<p>Video: {e(words)}.</p>")
     h.append("</body></html>")
     write_text(out / "report.html", "\n".join(h) + "\n")
     return out / "report.html", out / "report.md"
