@@ -2,6 +2,7 @@
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -278,40 +279,75 @@ def test_float32_run_is_close_to_float64(tmp_path):
 # ------------------------------------------------------- checkpoints, resume
 ARGS = ["biaxial", "--a2", "1.56", "--case", "1", "--grains", "30", "--seed", "3",
         "--threads", "1", "--strain", "0.004", "--full-strain", "0.006", "--no-pictures",
-        "--quiet", "--checkpoint-every", "0.5"]
+        "--checkpoint-every", "0.5"]
+PREPARATION, STRAIN_TESTS = ("compaction", "closing", "confinement"), ("E2", "E1", "full")
+
+
+def _checkpoint(path):
+    """(meta, engine cycle) of the checkpoint at `path`, or (None, None)."""
+    try:
+        with np.load(path) as f:
+            return json.loads(str(f["meta"])), int(f["s_cycle"])
+    except Exception:
+        return None, None
 
 
 def _phase(path):
-    try:
-        with np.load(path) as f:
-            return json.loads(str(f["meta"]))["phase"]
-    except Exception:
-        return None
+    return (_checkpoint(path)[0] or {}).get("phase")
 
 
-def test_sigkill_then_resume_is_bit_identical_and_leaves_no_partial_file(tmp_path):
-    cmd = [sys.executable, "-m", "taichi_dem"] + ARGS
-    reference = subprocess.run(cmd + ["--out", str(tmp_path / "a")], capture_output=True,
-                               text=True, timeout=600)
-    assert reference.returncode == 0, reference.stderr
-    out = tmp_path / "b"
-    run = subprocess.Popen(cmd + ["--out", str(out)], stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL)
-    deadline = time.time() + 300
-    while time.time() < deadline and _phase(out / "checkpoint.npz") not in ("E2", "E1", "full"):
-        time.sleep(0.2)
-    os.kill(run.pid, signal.SIGKILL)
-    run.wait()
-    assert _phase(out / "checkpoint.npz") in ("E2", "E1", "full")
-    for path in out.rglob("*"):      # every file under its final name is complete
+def _kill_during(cmd, out, phases, log):
+    """Start `cmd`, SIGKILL it once its checkpoint is in one of `phases`; check that
+    every file it left under its final name is complete. Returns (meta, cycle)."""
+    with open(log, "w") as stderr:
+        run = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=stderr)
+        deadline = time.time() + 300
+        while time.time() < deadline and run.poll() is None and \
+                _phase(out / "checkpoint.npz") not in phases:
+            time.sleep(0.1)
+        os.kill(run.pid, signal.SIGKILL)
+        run.wait()
+    meta, cycle = _checkpoint(out / "checkpoint.npz")
+    assert meta is not None and meta["phase"] in phases, meta
+    for path in out.rglob("*"):
         if path.suffix == ".json":
             json.loads(path.read_text())
         elif path.suffix == ".npz" and not path.name.startswith("."):
             np.load(path).files
     assert not (out / "summary.json").exists()
+    return meta, cycle
+
+
+def _assert_started_at(log_text, meta, cycle):
+    """The first progress line of a resumed run ("[phase] cycle n ...", n counted from
+    the phase's start) is in the checkpoint's phase, past the cycles it had done; a run
+    that started over reports the compaction's first chunk."""
+    first = next(line for line in log_text.splitlines() if line.startswith("["))
+    label, n = re.match(r"\[([^\]]+)\] cycle (\d+)", first).groups()
+    done = meta["done"] if meta["phase"] in STRAIN_TESTS else cycle - meta["start"]
+    assert label.split(" (")[0] == meta["phase"], (first, meta["phase"])
+    assert int(n) > done > 0, (first, done)
+
+
+def test_sigkill_then_resume_is_bit_identical_and_leaves_no_partial_file(tmp_path):
+    """Killed once in the preparation, resumed and killed again in a strain test, then
+    resumed to the end: each resume starts at its checkpoint; the result is the
+    uninterrupted run's, bit for bit (one thread)."""
+    cmd = [sys.executable, "-m", "taichi_dem"] + ARGS
+    reference = subprocess.run(cmd + ["--quiet", "--out", str(tmp_path / "a")],
+                               capture_output=True, text=True, timeout=600)
+    assert reference.returncode == 0, reference.stderr
+    out = tmp_path / "b"
+    _kill_during(cmd + ["--quiet", "--out", str(out)], out, PREPARATION, tmp_path / "run.log")
+    meta, cycle = _checkpoint(out / "checkpoint.npz")
+    log = tmp_path / "resume1.log"
+    _kill_during(cmd + ["--out", str(out), "--resume"], out, STRAIN_TESTS, log)
+    _assert_started_at(log.read_text(), meta, cycle)
+    meta, cycle = _checkpoint(out / "checkpoint.npz")
     resumed = subprocess.run(cmd + ["--out", str(out), "--resume"], capture_output=True,
                              text=True, timeout=600)
     assert resumed.returncode == 0, resumed.stderr
+    _assert_started_at(resumed.stderr, meta, cycle)
     a = json.loads((tmp_path / "a" / "summary.json").read_text())
     b = json.loads((out / "summary.json").read_text())
     for key in ("porosity", "coordination", "E1", "E2", "n_contacts", "peak_friction_angle_deg"):
