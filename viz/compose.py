@@ -27,6 +27,22 @@ __all__ = ["FrameLayout", "save_snapshot"]
 PANELS = (None, "preparation", "test")
 
 
+def _nice_up(v):
+    """The smallest of 1, 2, 2.5, 5 x 10^k at or above `v` > 0 (axis limits that change
+    seldom, so most frames redraw only the curves)."""
+    if not np.isfinite(v) or v <= 0:
+        return 1.0
+    k = 10.0 ** np.floor(np.log10(v))
+    return float(next(m * k for m in (1, 2, 2.5, 5, 10) if m * k >= v * (1 - 1e-12)))
+
+
+def _nice_range(lo, hi):
+    lo, hi = min(float(lo), 0.0), max(float(hi), 0.0)
+    if hi - lo <= 0:
+        return -1.0, 1.0
+    return (-_nice_up(-lo * 1.05) if lo < 0 else 0.0), (_nice_up(hi * 1.05) if hi > 0 else 0.0)
+
+
 def _bar_colors(cmap, lo, hi, n=256, clim=None):
     from .render import scalar_colors
     return scalar_colors(np.linspace(lo, hi, n), cmap, clim or (lo, hi))[None]
@@ -61,7 +77,8 @@ class FrameLayout:
         self.fig = Figure(figsize=(W / dpi, H / dpi), dpi=dpi, facecolor="white")
         self.canvas = FigureCanvasAgg(self.fig)
         self._title = self.fig.text(0.5, 1 - 0.5 * self.title_h / H, "", ha="center",
-                                    va="center", fontsize=1.15 * self.font)
+                                    va="center", fontsize=1.15 * self.font, animated=True)
+        self._background, self._drawn_limits = None, None
         fy = lambda px: px / H   # noqa: E731  (figure fraction of a pixel height)
         fx = lambda px: px / W   # noqa: E731
         pad = 0.9 * self.font * dpi / 72
@@ -127,7 +144,7 @@ class FrameLayout:
     def _force_key(self, box, cmap):
         ax = self.fig.add_axes(box)
         img = ax.imshow(_bar_colors(cmap, 0.0, 1.0, clim=(-0.25, 1.0)), aspect="auto",
-                        extent=(0, 1, 0, 1), interpolation="nearest")
+                        extent=(0, 1, 0, 1), interpolation="nearest", animated=True)
         ax.set_yticks([])
         ax.tick_params(labelsize=0.85 * self.font, length=2, pad=1)
         ax.set_xlabel("force chains: normal force (N)", fontsize=0.9 * self.font, labelpad=1)
@@ -137,14 +154,15 @@ class FrameLayout:
         if self._force_ax is None:
             return
         fmax = float(fmax) if fmax and np.isfinite(fmax) and fmax > 0 else 1.0
-        self._force_img.set_extent((0, fmax, 0, 1))
-        self._force_ax.set_xlim(0, fmax)
+        self._force_img.set_extent((0, fmax, 0, 1))       # the bar up to this frame's max
+        self._force_ax.set_xlim(0, _nice_up(fmax))
+        self._force_ax.set_ylim(0, 1)
 
     # -- curve panel
     def _setup_panel(self, strain_max):
         ax, f = self.ax, self.font
         ax.tick_params(labelsize=0.85 * f)
-        self._cursor = ax.axvline(0.0, color="tab:red", lw=1.0)
+        self._cursor = ax.axvline(0.0, color="tab:red", lw=1.0, animated=True)
         if self.panel == "preparation":
             ax.set_yscale("log")
             ax.set_xlabel("cycles in this phase", fontsize=0.9 * f, labelpad=1)
@@ -154,9 +172,9 @@ class FrameLayout:
         else:
             self.ax2 = ax.twinx()
             self.ax2.tick_params(labelsize=0.85 * f)
-            (self._q,) = ax.plot([], [], color="tab:blue", lw=1.4, label="q")
+            (self._q,) = ax.plot([], [], color="tab:blue", lw=1.4, label="q", animated=True)
             (self._ev,) = self.ax2.plot([], [], color="tab:green", lw=1.2, ls="--",
-                                        label=r"$\varepsilon_v$")
+                                        label=r"$\varepsilon_v$", animated=True)
             ax.set_xlabel("axial strain (%)", fontsize=0.9 * f, labelpad=1)
             ax.set_ylabel("q = s_axial - s_lateral (kPa)", fontsize=0.9 * f, color="tab:blue", labelpad=1)
             self.ax2.set_ylabel("volumetric strain (%)", fontsize=0.9 * f, color="tab:green", labelpad=1)
@@ -172,7 +190,8 @@ class FrameLayout:
                 y = np.where(np.isfinite(y) & (y > 0), y, np.nan)
                 if name not in self._lines:
                     color = f"C{i}"
-                    (self._lines[name],) = ax.plot([], [], color=color, lw=1.3, label=name)
+                    (self._lines[name],) = ax.plot([], [], color=color, lw=1.3, label=name,
+                                                   animated=True)
                     target = curve.get("targets", {}).get(name)
                     if target:
                         self._targets[name] = ax.axhline(target, color=color, lw=0.9, ls="--")
@@ -183,9 +202,10 @@ class FrameLayout:
             tops = [np.nanmax(l.get_ydata()) for l in self._lines.values()
                     if np.isfinite(l.get_ydata()).any()]
             lows = finite + [t.get_ydata()[0] for t in self._targets.values()]
-            if lows and tops:
-                ax.set_ylim(0.5 * min(lows), 2.0 * max(tops + lows))
-            ax.set_xlim(0, max(float(x.max()) if len(x) else 1.0, 1.0) * 1.02)
+            if lows and tops:      # whole decades
+                ax.set_ylim(10.0 ** np.floor(np.log10(0.5 * min(lows))),
+                            10.0 ** np.ceil(np.log10(2.0 * max(tops + lows))))
+            ax.set_xlim(0, _nice_up(max(float(x.max()) if len(x) else 1.0, 1.0)))
         else:
             x = 100 * np.asarray(curve["x"], float)
             q = 1e-3 * np.asarray(curve["q"], float)
@@ -194,11 +214,9 @@ class FrameLayout:
             self._ev.set_data(x, ev)
             for a, y in ((ax, q), (self.ax2, ev)):
                 if len(y):
-                    lo, hi = float(np.min(y)), float(np.max(y))
-                    span = max(hi - lo, 1e-9 + 1e-3 * abs(hi))
-                    a.set_ylim(lo - 0.08 * span, hi + 0.08 * span)
+                    a.set_ylim(*_nice_range(np.min(y), np.max(y)))
             if ax.get_autoscalex_on() and len(x):
-                ax.set_xlim(0, max(float(x.max()), 1e-6))
+                ax.set_xlim(0, _nice_up(max(float(x.max()), 1e-6)))
             cursor = 100 * cursor if cursor is not None else None
         if cursor is not None:
             self._cursor.set_xdata([cursor, cursor])
@@ -221,13 +239,34 @@ class FrameLayout:
         self._set_force_max(force_max)
         if self.panel and curve is not None:
             self._update_panel(curve, cursor)
-        self.canvas.draw()
+        self._draw()
         out = np.array(np.asarray(self.canvas.buffer_rgba())[..., :3])
         for r0, c0, pixels in self._pasted:
             out[r0:r0 + pixels.shape[0], c0:c0 + pixels.shape[1]] = pixels
         c0, r0 = self.scene_offset      # the scene's pixels untouched (no resampling)
         out[r0:r0 + img.shape[0], c0:c0 + img.shape[1]] = img[..., :3]
         return out
+
+
+    def _limits(self):
+        axes = [a for a in self.fig.axes]
+        return tuple((tuple(a.get_xlim()), tuple(a.get_ylim()), len(a.lines), len(a.texts))
+                     for a in axes)
+
+    def _draw(self):
+        """Blitting: the axes, ticks and keys are drawn again only when a limit changed;
+        otherwise the saved background is restored and only the curves, cursor, title and
+        force bar (the animated artists) are drawn on it."""
+        limits = self._limits()
+        if self._background is None or limits != self._drawn_limits:
+            self.canvas.draw()                     # everything but the animated artists
+            self._background = self.canvas.copy_from_bbox(self.fig.bbox)
+            self._drawn_limits = limits
+        else:
+            self.canvas.restore_region(self._background)
+        for a in self.fig.get_children() + [c for ax in self.fig.axes for c in ax.get_children()]:
+            if getattr(a, "get_animated", lambda: False)() and a.get_visible():
+                self.fig.draw_artist(a)
 
 
 def save_snapshot(path, scene_img, *, title=None, force_max=None, orientation_key=True,
