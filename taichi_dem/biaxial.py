@@ -354,7 +354,8 @@ def _snapshot(path, e, table, title):
     contacts = dict(centre_a=x[table["a"]], centre_b=x[table["b"]], fn=table["fn"])
     img = render_frame(box=tuple(state["box"]), disk_xy=state["disk_xy"],
                        disk_r=state["disk_r"], disk_grain=state["disk_body"],
-                       orientation=state["angle"], contacts=contacts, size=(1600, 800))
+                       orientation=state["angle"], contacts=contacts, size=(1600, 800),
+                       chain_width=0.2 * float(np.median(table["l"])) if len(table["l"]) else None)
     fmax = float(np.max(table["fn"])) if len(table["fn"]) else None
     save_snapshot(path, img, title=title, force_max=fmax, orientation_key=e.clumped)
 
