@@ -3,8 +3,10 @@
     python -m benchmarks.interleave SCENE [--rounds 40] [--steps N] [--threads 2]
         DIR[=LABEL[:CAPACITY]] ...
 
-SCENE: a disk count of a benchmark packing (2000, 20000, 64000) or ``clumps`` (the dense
-2000 x 20 clump sample). Each DIR holds a ``taichi_dem/`` package, e.g. a checkout of
+SCENE: a disk count of a benchmark packing (2000, 20000, 64000), ``clumps`` (the dense
+2000 x 20 clump sample) or ``lattice`` (700 clumps of a2 = 3, 22,400 member disks,
+`lattice_clumps.py`; with ``--update-every 1 --servo 1e5`` every reduction of a
+protocol cycle runs). Each DIR holds a ``taichi_dem/`` package, e.g. a checkout of
 another commit (``git worktree add /tmp/base <commit>``); it is copied and imported
 under its own name, so all variants share one Taichi runtime and one machine state.
 Rounds alternate between the variants, so the drift of a shared machine hits all of
@@ -42,31 +44,43 @@ def parse_variant(text):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("scene", help="disk count of a benchmark packing, or 'clumps'")
+    ap.add_argument("scene", help="disk count of a benchmark packing, 'clumps' or 'lattice'")
     ap.add_argument("variants", nargs="+", help="DIR[=LABEL[:CAPACITY]]")
     ap.add_argument("--rounds", type=int, default=40)
     ap.add_argument("--steps", type=int, default=None, help="steps per round (default 3e6 / disks)")
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--update-every", type=int, default=0,
+                    help="Eq. 1 stiffness update interval (clumps; 0: off)")
+    ap.add_argument("--precision", default="float64", choices=("float64", "float32"))
+    ap.add_argument("--servo", type=float, default=0.0,
+                    help="servo the four walls to this stress, Pa (0: fixed walls)")
     a = ap.parse_args(argv)
-    if a.scene == "clumps":
-        spec = dict(scene="clumps", n=2000, dense=True)
+    if a.scene == "lattice":
+        from benchmarks.lattice_clumps import lattice_clumps
+        assembly, box = lattice_clumps()
+        dt, skin = None, 0.3
     else:
-        n = int(a.scene)
-        spec = dict(scene="disks", n=n, phi=default_phi(n))
-    assembly, box, dt, skin = build_assembly(spec)
+        if a.scene == "clumps":
+            spec = dict(scene="clumps", n=2000, dense=True)
+        else:
+            n = int(a.scene)
+            spec = dict(scene="disks", n=n, phi=default_phi(n))
+        assembly, box, dt, skin = build_assembly(spec)
     engines, key = [], None
     with tempfile.TemporaryDirectory() as work:
         for k, text in enumerate(a.variants):
             src, label, cap = parse_variant(text)
             engine, scene, runtime = load_variant(src, f"variant{k}", work)
             if key is None:
-                runtime.init("cpu", "float64", a.threads)
+                runtime.init("cpu", a.precision, a.threads)
                 key = runtime._current
             else:   # one Taichi runtime for all: do not let a variant re-initialise it
                 runtime._current = key
-            numerics = scene.Numerics(dt=dt, damping=0.0, precision="float64",
-                                      threads=a.threads, skin=skin, update_every=0)
+            numerics = scene.Numerics(dt=dt, damping=0.0, precision=a.precision,
+                                      threads=a.threads, skin=skin, update_every=a.update_every)
             e = engine.Engine(assembly, box, material(), numerics, pair_capacity=cap)
+            for wall in range(4) if a.servo > 0 else ():
+                e.set_wall_servo(wall, a.servo)
             e.step(100)   # compiles
             engines.append((label, e))
         import taichi as ti
@@ -81,14 +95,18 @@ def main(argv=None):
                 ti.sync()
                 times[label].append((time.perf_counter() - t0) / steps)
     nd = assembly.n_disks
-    print(f"\n{a.scene} ({nd:,} disks), {a.threads} threads, float64, {a.rounds} rounds of {steps} steps")
-    print("| variant | best M disk-steps/s | median | median / first variant's |")
-    print("|---|---|---|---|")
-    first = None
+    print(f"\n{a.scene} ({nd:,} disks), {a.threads} threads, {a.precision}, update_every "
+          f"{a.update_every}, servo {a.servo:g} Pa, {a.rounds} rounds of {steps} steps")
+    print("| variant | best M disk-steps/s | median | median / first variant's | median of "
+          "per-round ratios |")
+    print("|---|---|---|---|---|")
+    first, base = None, None
     for label, ts in times.items():
         med = nd / statistics.median(ts) / 1e6
         first = first or med
-        print(f"| {label} | {nd / min(ts) / 1e6:.2f} | {med:.2f} | {med / first:.3f} |")
+        base = base or ts
+        ratio = statistics.median(b / t for b, t in zip(base, ts))   # speed / first's, per round
+        print(f"| {label} | {nd / min(ts) / 1e6:.2f} | {med:.2f} | {med / first:.3f} | {ratio:.3f} |")
 
 
 if __name__ == "__main__":

@@ -33,6 +33,9 @@ SERIAL_LIGHT, SERIAL_HEAVY = 20_000, 4_000
 # disks: 1 -> 2 cycles +12 %; 20,000: +4 %) but a longer first compile (0.5 -> 3.3 s; 4
 # cycles 10 s). Measured in benchmarks/README.md.
 CYCLES_PER_LAUNCH, UNROLL_MIN_DISKS = 2, 1_000
+# Blocks of the ordered wall force sums on a GPU (a fixed number: the same sums on any
+# device); the CPU sums the wall candidates serially.
+WALL_BLOCKS = 256
 
 
 class InstabilityError(RuntimeError):
@@ -120,6 +123,18 @@ class Engine:
         self.wall_force = ti.field(real, 4)     # normal force of the grains on the wall, N
         self.wall_stiffness = ti.field(real, 4)  # sum of normal stiffness of its contacts, N/m
         self.wall_shear = ti.field(real, (nd, 4))
+        # ordered wall sums: the disks that may touch a wall before the next rebuild
+        # (candidates, ascending), each cycle's wall loads of each, summed in that order
+        self.wall_ref = ti.field(real, 4)        # wall positions when they were found
+        self.cand_count = ti.field(ti.i32, ())
+        self.cand = ti.field(ti.i32, nd + 1)    # ends with -1
+        self.cand_slot = ti.field(ti.i32, nd)    # disk -> its candidate slot, or -1
+        self.cand_fn = ti.Vector.field(4, real, nd)   # normal force on each wall, N
+        self.cand_k = ti.Vector.field(4, real, nd)    # normal stiffness on each wall, N/m
+        # blocks of the wall sums: one on CPU (a serial sum), WALL_BLOCKS on a GPU
+        self.wall_blocks = 1 if cpu else WALL_BLOCKS
+        self.block_fn = ti.Vector.field(4, real, self.wall_blocks)
+        self.block_k = ti.Vector.field(4, real, self.wall_blocks)
         if self.with_scale:
             self.wall_scale = ti.field(real, (nd, 4))   # kN_disk / kN_wall (Eq. 1)
             self.wall_scale.fill(1.0)
@@ -140,6 +155,8 @@ class Engine:
         rmax = float(assembly.disk_radius.max())
         self.skin = numerics.skin * float(assembly.disk_radius.min())
         self._reach = 2 * rmax + self.skin
+        # a wall that moved this far since the candidates were found forces a rebuild
+        self.wall_margin = 2 * rmax
         self._write_params()
         self.cycle = 0
         self.time = 0.0
@@ -294,6 +311,7 @@ class Engine:
             self.pairs = self._new_pairs(capacity, groups, slots)
             self.pairs.load(*old)
         self.pairs.commit(pos)
+        self._find_wall_candidates(self.pairs)
         self.rebuilds += 1
         if self._affine_shrink:
             self._affine_shrink = 0.0
@@ -424,6 +442,11 @@ class Engine:
                 elif self.wall_servo[wall] == 1:
                     self.wall_vel[wall] = self._servo_velocity(wall, dt)
                 self.wall_pos[wall] += dt * self.wall_vel[wall]
+                if ti.static(affine):   # the candidates' references move with the field
+                    mid = centre[0] if wall < BOTTOM else centre[1]
+                    self.wall_ref[wall] -= dt * rate * (self.wall_ref[wall] - mid)
+                if ti.abs(self.wall_pos[wall] - self.wall_ref[wall]) > self.wall_margin:
+                    self.moved[None] = 1
         if self.stop[None] == 0:
             self.done[None] += 1
             self.stop[None] = self.moved[None]
@@ -519,15 +542,81 @@ class Engine:
         """Pass 1 of `_forces` (nothing once `stop` is set)."""
         kn, kt, mu = self.params[0], self.params[1], self.params[2]
         wkn, wkt, wmu = self.params[3], self.params[4], self.params[5]
-        ti.loop_config(serialize=True)
-        for wall in range(4):
-            if self.stop[None] == 0:
-                self.wall_force[wall] = 0.0
-                self.wall_stiffness[wall] = 0.0
         ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
             if self.stop[None] == 0:
                 self._disk_forces(pl, friction, dt, i, kn, kt, mu, wkn, wkt, wmu)
+        self._wall_sums()
+
+    @ti.func
+    def _wall_sums(self):
+        """wall_force, wall_stiffness: the candidates' wall loads summed in a fixed order
+        (by block of candidates c = block + k * blocks, then over blocks; one block on
+        CPU), the same on any number of threads. Nothing once `stop` is set."""
+        nblk = ti.static(self.wall_blocks)
+        ti.loop_config(serialize=nblk == 1)
+        for blk in range(nblk):
+            if self.stop[None] == 0:
+                fs = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                ks = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                if ti.static(nblk == 1):
+                    # up to the -1 that ends the list: a loop of unknown length, which the
+                    # compiler does not vectorize, i.e. reorder (fast math), so the sums
+                    # are those, bit for bit, of the serial atomic adds they replace
+                    c = 0
+                    while self.cand[c] >= 0:
+                        fs += self.cand_fn[c]
+                        ks += self.cand_k[c]
+                        c += 1
+                else:
+                    for k in range((self.cand_count[None] - blk + nblk - 1) // nblk):
+                        c = blk + k * nblk
+                        fs += self.cand_fn[c]
+                        ks += self.cand_k[c]
+                self.block_fn[blk] = fs
+                self.block_k[blk] = ks
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            if self.stop[None] == 0:
+                fs = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                ks = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                for blk in range(nblk):
+                    fs += self.block_fn[blk]
+                    ks += self.block_k[blk]
+                for wall in ti.static(range(4)):
+                    self.wall_force[wall] = fs[wall]
+                    self.wall_stiffness[wall] = ks[wall]
+
+    @ti.kernel
+    def _find_wall_candidates(self, pl: ti.template()):
+        """The disks that may touch a wall before the next rebuild, ascending: a disk
+        stays within half the skin of its reference (else a rebuild) and a wall within
+        `wall_margin` of `wall_ref` (else a rebuild), so a disk whose reference is farther
+        than r + skin / 2 + wall_margin from every wall cannot touch one."""
+        ti.loop_config(serialize=True)
+        for wall in range(4):
+            self.wall_ref[wall] = self.wall_pos[wall]
+        ti.loop_config(serialize=self.serial_light)
+        for i in range(self.nd):
+            near = 0
+            for wall in ti.static(range(4)):
+                if self._wall_gap(pl.reference[i], wall) < \
+                        self.radius[i] + 0.5 * self.skin + self.wall_margin:
+                    near = 1
+            self.cand_slot[i] = near
+        self.cand_count[None] = 0
+        ti.loop_config(serialize=True)
+        for i in range(self.nd):
+            if self.cand_slot[i] == 1:
+                c = self.cand_count[None]
+                self.cand[c] = i
+                self.cand_slot[i] = c
+                self.cand_fn[c] = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                self.cand_k[c] = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                self.cand_count[None] = c + 1
+            else:
+                self.cand_slot[i] = -1
+        self.cand[self.cand_count[None]] = -1
 
     @ti.func
     def _disk_forces(self, pl: ti.template(), friction: ti.template(), dt, i,
@@ -571,28 +660,34 @@ class Engine:
             elif ti.static(friction):
                 pl.shear[s] = 0.0
             pl.pair_load[s] = ti.Vector([force[0], force[1], torque_j])
-        for wall in ti.static(range(4)):
-            overlap = ri - self._wall_gap(pi, wall)
-            if overlap > 0:
-                n = ti.Vector(_INWARD[wall])
-                scale = 1.0
-                if ti.static(self.with_scale):
-                    scale = self.wall_scale[i, wall]
-                fn = normal_force(wkn * scale, overlap)
-                force = fn * n
-                c = pi - (ri - 0.5 * overlap) * n
-                if ti.static(friction):
-                    t = tangent(n)
-                    slip = self._surface_velocity(bi, c).dot(t)
-                    ft = tangential_force(self.wall_shear[i, wall], wkt * scale, slip, dt, fn, wmu)
-                    self.wall_shear[i, wall] = ft
-                    force += ft * t
-                fi += force
-                ti_ += cross2(c - xi, force)
-                ti.atomic_add(self.wall_force[wall], fn)
-                ti.atomic_add(self.wall_stiffness[wall], wkn * scale)
-            elif ti.static(friction):
-                self.wall_shear[i, wall] = 0.0
+        slot = self.cand_slot[i]
+        if slot >= 0:   # only candidates can touch a wall (`_find_wall_candidates`)
+            fns = ti.Vector([0.0, 0.0, 0.0, 0.0])
+            ks = ti.Vector([0.0, 0.0, 0.0, 0.0])
+            for wall in ti.static(range(4)):
+                overlap = ri - self._wall_gap(pi, wall)
+                if overlap > 0:
+                    n = ti.Vector(_INWARD[wall])
+                    scale = 1.0
+                    if ti.static(self.with_scale):
+                        scale = self.wall_scale[i, wall]
+                    fn = normal_force(wkn * scale, overlap)
+                    force = fn * n
+                    c = pi - (ri - 0.5 * overlap) * n
+                    if ti.static(friction):
+                        t = tangent(n)
+                        slip = self._surface_velocity(bi, c).dot(t)
+                        ft = tangential_force(self.wall_shear[i, wall], wkt * scale, slip, dt, fn, wmu)
+                        self.wall_shear[i, wall] = ft
+                        force += ft * t
+                    fi += force
+                    ti_ += cross2(c - xi, force)
+                    fns[wall] = fn
+                    ks[wall] = wkn * scale
+                elif ti.static(friction):
+                    self.wall_shear[i, wall] = 0.0
+            self.cand_fn[slot] = fns
+            self.cand_k[slot] = ks
         disk_f[i] = fi
         disk_t[i] = ti_
 
@@ -639,31 +734,31 @@ class Engine:
     def _stiffness_func(self, pl: ti.template()):
         """Paper Eq. 1: member stiffness scale u_max / sum(u) over each grain contact
         (grain-grain and grain-wall). Nothing once `stop` is set."""
-        ti.loop_config(serialize=self.serial_light)
-        for g in range(self.nb * pl.group_capacity):
-            if self.stop[None] == 0:
-                pl.group_sum[g] = 0.0
-                pl.group_max[g] = 0.0
-        ti.loop_config(serialize=self.serial_light)
+        # by body: every pair of a grain contact is owned by a member of the lower body
+        # (members are numbered body by body) and `build_groups` gives it that body's
+        # group, so each body sums its own groups, in member and slot order: no atomics,
+        # the same sums on any number of threads
+        ti.loop_config(serialize=self.serial_heavy)
         for b in range(self.nb):
             if self.stop[None] == 0:
+                for k in range(pl.group_capacity):
+                    pl.group_sum[b * pl.group_capacity + k] = 0.0
+                    pl.group_max[b * pl.group_capacity + k] = 0.0
                 for wall in ti.static(range(4)):
                     self.wall_group_sum[b, wall] = 0.0
                     self.wall_group_max[b, wall] = 0.0
-        ti.loop_config(serialize=self.serial_heavy)
-        for i in range(self.nd):
-            if self.stop[None] == 0:
-                for s in range(pl.start[i], pl.start[i] + pl.count[i]):
-                    u = self._pair_overlap(i, pl.partner[s])
-                    if u > 0:
-                        g = pl.group[s]
-                        ti.atomic_add(pl.group_sum[g], u)
-                        ti.atomic_max(pl.group_max[g], u)
-                for wall in ti.static(range(4)):
-                    u = self.radius[i] - self._wall_gap(self.p[i], wall)
-                    if u > 0:
-                        ti.atomic_add(self.wall_group_sum[self.body[i], wall], u)
-                        ti.atomic_max(self.wall_group_max[self.body[i], wall], u)
+                for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
+                    for s in range(pl.start[i], pl.start[i] + pl.count[i]):
+                        u = self._pair_overlap(i, pl.partner[s])
+                        if u > 0:
+                            g = pl.group[s]
+                            pl.group_sum[g] += u
+                            pl.group_max[g] = ti.max(pl.group_max[g], u)
+                    for wall in ti.static(range(4)):
+                        u = self.radius[i] - self._wall_gap(self.p[i], wall)
+                        if u > 0:
+                            self.wall_group_sum[b, wall] += u
+                            self.wall_group_max[b, wall] = ti.max(self.wall_group_max[b, wall], u)
         ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
             if self.stop[None] == 0:
@@ -785,6 +880,7 @@ class Engine:
         self.pairs.load(state["pair_count"], state["pair_partner"], state["pair_shear"],
                         state.get("pair_scale"), state.get("pair_group"))
         self.pairs.reference.from_numpy(state["pair_reference"])
+        self._find_wall_candidates(self.pairs)
         self.cycle, self.time = int(state["cycle"]), float(state["time"])
         self.servo_alpha, self.max_wall_speed, self.approach_factor = (float(v) for v in state["servo"])
         self.affine_rate, self._affine_shrink = (float(v) for v in state.get("affine", (0.0, 0.0)))
