@@ -1,4 +1,6 @@
-"""Shared set-ups for the engine tests: small compacted packings."""
+"""Shared set-ups for the tests: small compacted packings, rasters of unions of disks."""
+import math
+
 import numpy as np
 
 from taichi_dem import Assembly, Engine, Material, Numerics, generate, measure, protocol
@@ -28,3 +30,34 @@ def compacted_disks(n=300, seed=1, stress=1e5, material=None, numerics=None, **c
     e = Engine(Assembly.disks(x, r), box, material or Material(mu=0.0), numerics or Numerics())
     protocol.confine(e, stress, max_speed=0.5, **confine)
     return e
+
+
+def raster(centres, radii, n_pix=1400, pad=0.02):
+    """Pixel-centre rasterisation of a union of disks: mask, pixel size, pixel centres."""
+    centres = np.asarray(centres, float)
+    radii = np.asarray(radii, float)
+    lo = (centres - radii[:, None]).min(axis=0) - pad
+    hi = (centres + radii[:, None]).max(axis=0) + pad
+    h = float(max(hi - lo)) / n_pix
+    xs = lo[0] + h * (np.arange(int(math.ceil((hi[0] - lo[0]) / h))) + 0.5)
+    ys = lo[1] + h * (np.arange(int(math.ceil((hi[1] - lo[1]) / h))) + 0.5)
+    X, Y = np.meshgrid(xs, ys, indexing="xy")
+    mask = np.zeros(X.shape, bool)
+    for (cx, cy), r in zip(centres, radii):
+        mask |= (X - cx) ** 2 + (Y - cy) ** 2 <= r * r
+    return mask, h, X, Y
+
+
+def raster_measures(centres, radii, n_pix=1400):
+    """Area, centroid and polar moment of a union of disks by rasterisation.
+
+    The error is of the order of (perimeter * pixel size) / area, about 1e-4 relative at
+    1400 pixels across a clump, far below the 0.5 % tolerance used below.
+    """
+    mask, h, X, Y = raster(centres, radii, n_pix)
+    w = h * h
+    area = mask.sum() * w
+    cx = (X[mask].sum() * w) / area
+    cy = (Y[mask].sum() * w) / area
+    J = (((X[mask] - cx) ** 2 + (Y[mask] - cy) ** 2).sum() + mask.sum() * h * h / 6.0) * w
+    return area, np.array([cx, cy]), J

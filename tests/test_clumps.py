@@ -1,10 +1,13 @@
 """Clump dynamics (issue 3): rigid bodies of member disks and the Eq. 1 stiffness update."""
+import math
+
 import numpy as np
 import pytest
 
 from taichi_dem import Assembly, Engine, Material, Numerics, LEFT, RIGHT, measure
 from taichi_dem.clump_shape import make_clump
 from taichi_dem.validation import press_clumps
+from helpers import raster_measures
 
 R = 1e-3
 KN = 1.5e7
@@ -56,8 +59,8 @@ def test_fig3_update_every_500_cycles_error_bound(pressed):
     assert np.all(error[updated] < 0.02)
 
 
-def _free_clump(v, w, a2=3.0):
-    shape = make_clump(a2, 32, R)
+def _free_clump(v, w, a2=3.0, n=32):
+    shape = make_clump(a2, n, R)
     a = Assembly.clumps(x=[[0.0, 0.0]], angle=[0.3], shapes=[shape], shape_index=[0])
     a.v[0], a.w[0] = v, w
     return Engine(a, (-1.0, 1.0, -1.0, 1.0), Material(), Numerics(damping=0.0))
@@ -72,6 +75,53 @@ def test_free_spinning_clump_keeps_angular_momentum_and_energy():
     assert abs(L1 - L0) / abs(L0) < 1e-8
     assert abs(measure.kinetic_energy(e) - K0) / K0 < 1e-8
     assert abs(e.angle.to_numpy()[0] - (0.3 + 50.0 * e.time)) < 1e-6
+
+
+@pytest.mark.parametrize("a2, n", [(1.0, 12), (3.0, 32)])
+def test_engine_clump_mass_and_inertia_are_those_of_the_union_raster(a2, n):
+    """The engine's members (offsets, radii), rasterised at 1400 pixels across (measured
+    1.5e-5 from the exact union): mass = rho t area, inertia = rho t J about the centre."""
+    e = _free_clump(v=(0.0, 0.0), w=0.0, a2=a2, n=n)
+    area, centroid, J = raster_measures(e.offset.to_numpy() / R, e.radius.to_numpy() / R)
+    rho_t = 2650 * e.material.thickness
+    assert e.mass.to_numpy()[0] == pytest.approx(rho_t * area * R**2, rel=2e-4)
+    assert e.inertia.to_numpy()[0] == pytest.approx(rho_t * J * R**4, rel=2e-4)
+    assert np.all(np.abs(centroid) < 1e-3)     # the body centre is the union's centroid
+
+
+def test_clump_wall_impact_duration_and_rebound_follow_its_inertia():
+    """An a2 = 3 clump tilted by 0.7 rad hits the left wall with one tip member, whose
+    normal passes at a lever arm d from the centre: an impact of effective mass
+    m_eff = 1 / (1/m + d^2/I) (0.49 m), duration pi sqrt(m_eff / k_wall), elastic, impulse
+    J = 2 m_eff v0 (the clump turns by 1e-4 rad while in contact)."""
+    v0, angle, gap = 0.01, 0.7, 1e-6
+    shape = make_clump(3.0, 32, R)
+    c, s = math.cos(angle), math.sin(angle)
+    offsets = shape.offsets @ np.array([[c, s], [-s, c]])       # members in the world frame
+    reach = shape.radii - offsets[:, 0]                          # extent towards -x
+    tip = int(np.argmax(reach))
+    a = Assembly.clumps(x=[[-0.01 + reach[tip] + gap, 0.0]], angle=[angle], shapes=[shape],
+                        shape_index=[0])
+    a.v[0] = (-v0, 0.0)
+    e = Engine(a, (-0.01, 0.01, -0.01, 0.01), Material(mu=0.0, wall_mu=0.0),
+               Numerics(damping=0.0, safety=0.02))
+    rho_t = 2650 * e.material.thickness
+    m, inertia = rho_t * shape.area, rho_t * shape.polar_moment   # the exact union's
+    lever = offsets[tip, 1]
+    m_eff = 1 / (1 / m + lever**2 / inertia)
+    duration = math.pi * math.sqrt(m_eff / e.material.wall_kn)
+    # only the tip touches: the next member stays 150 peak overlaps v0 sqrt(m_eff/k) away
+    assert np.sort(reach)[-2] < reach[tip] - 100 * v0 * math.sqrt(m_eff / e.material.wall_kn)
+    touching = 0
+    for _ in range(int((gap / v0 + 1.5 * duration) / e.dt)):
+        e.step()
+        touching += e.wall_force.to_numpy()[0] > 0
+    assert abs(touching * e.dt - duration) < 1.5 * e.dt           # dt = duration / 200
+    impulse = 2 * m_eff * v0
+    v, w = measure.synchronous_velocities(e)
+    assert v[0, 0] == pytest.approx(-v0 + impulse / m, abs=1e-3 * v0)   # 2.4e-2 v0 back
+    assert w[0] == pytest.approx(-impulse * lever / inertia, rel=1e-3)
+    assert abs(v[0, 1]) < 1e-12 * v0
 
 
 def test_translating_clump_keeps_its_shape_exactly():
