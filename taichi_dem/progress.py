@@ -151,7 +151,7 @@ class Progress:
             else:
                 fmt = "{desc}: {n_fmt} cycles [{elapsed}, {rate_fmt}]{postfix}"
             self._tqdm = tqdm(total=total or None, desc=ph.label, unit="cycle", file=self.stream,
-                              bar_format=fmt, mininterval=min(self.interval, 0.5),
+                              bar_format=fmt, mininterval=min(self.interval, 0.5), unit_scale=True,
                               dynamic_ncols=True, leave=True)
         parts = []
         for key, v in values.items():

@@ -76,7 +76,7 @@ def test_bar_in_a_pseudo_terminal_shows_phase_rate_target_and_eta(clock):
     prep = text[:text.index("E2 (y-loading)")]
     assert re.search(r"ETA \d+:\d\d", prep)
     assert re.search(r"E2 \(y-loading\):\s+\d+%\|.*ETA \d+:\d\d", text)
-    assert "100%" in text and "1000/1000" in text
+    assert "100%" in text and "1.00k/1.00k cycles" in text
     assert "[confinement] cycle" not in text  # not the plain lines
 
 
