@@ -224,8 +224,29 @@ def test_large_n_close_to_ellipse():
 # --------------------------------------------------------------------------- table 1, defaults, errors
 
 
-# Roughness / R of the Table 1 clumps, as reported in docs/clumps.md.
-TABLE1_ROUGHNESS = {1.0: 0.0278, 1.21: 0.0235, 1.56: 0.0239, 2.25: 0.0225, 3.0: 0.0277}
+def envelope_points(centres, radii, per_disk=720):
+    """Points of the outer boundary of a union of disks: samples of every member circle
+    outside all other members, and the corners where two circles cross (the scallops'
+    cusps, where the envelope is farthest from a curve it touches from inside)."""
+    points = []
+    phi = np.linspace(0.0, 2 * math.pi, per_disk, endpoint=False)
+    for c, r in zip(centres, radii):
+        points.append(c + r * np.stack([np.cos(phi), np.sin(phi)], axis=1))
+    for i in range(len(radii)):
+        for j in range(i + 1, len(radii)):
+            d = centres[j] - centres[i]
+            dist = float(np.hypot(*d))
+            if not abs(radii[i] - radii[j]) < dist < radii[i] + radii[j]:
+                continue
+            along = (dist**2 + radii[i]**2 - radii[j]**2) / (2 * dist)
+            across = math.sqrt(max(radii[i]**2 - along**2, 0.0))
+            u = d / dist
+            mid = centres[i] + along * u
+            points.append(np.array([mid + across * np.array([-u[1], u[0]]),
+                                    mid - across * np.array([-u[1], u[0]])]))
+    points = np.concatenate(points)
+    inside = np.hypot(*(points[:, None, :] - centres[None]).transpose(2, 0, 1)) < radii - 1e-9
+    return points[~inside.any(axis=1)]
 
 
 @pytest.mark.parametrize("a2,n", TABLE1)
@@ -233,8 +254,16 @@ def test_table1_defaults_and_reported_roughness(a2, n):
     assert default_disks(a2) == n
     s = make_clump(a2)
     assert s.n_disks == n
-    assert s.roughness == pytest.approx(TABLE1_ROUGHNESS[a2], abs=1e-4)
-    assert s.roughness < 0.03
+    # roughness: the envelope point farthest from the ellipse, found here by the test's
+    # own distance to the ellipse over the union's boundary
+    A, B = s.semi_axes
+    pts = envelope_points(s.offsets, s.radii)
+    t = np.linspace(0.0, 2 * math.pi, 4001)
+    coarse = np.min(np.hypot(A * np.cos(t)[None] - pts[:, :1], B * np.sin(t)[None] - pts[:, 1:]), axis=1)
+    far = np.argsort(coarse)[-8:]
+    gap = max(distance_to_ellipse(pts[k], A, B) for k in far)
+    assert s.roughness == pytest.approx(gap / s.radius, rel=1e-5)   # measured 7e-8
+    assert s.roughness < 0.03                         # docs/clumps.md: below 0.03 R
     assert abs(s.area_error) < 0.025 and abs(s.inertia_error) < 0.04
     assert s.max_member_radius <= 0.55 * s.radius + 1e-12
 
