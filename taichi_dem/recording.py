@@ -15,8 +15,8 @@ tests) with a cursor at the frame. `video.paraview` also writes
 `DIR/paraview/<phase>.pvd`, a time series of `.vtp` frames (grains, contacts).
 
 What recording costs is measured: rendering frames per second against the engine's
-cycles per second over the recorded phases, and the slowdown of those phases
-((engine + recording) / engine time), written to `DIR/recording.json` and reported at the
+cycles per second over the recorded phases (the one-time set-up, `setup_s`, apart), and
+the slowdown of those phases ((engine + recording) / engine time, set-up included), written to `DIR/recording.json` and reported at the
 end. A run without a video never builds a recorder: no rendering, no extra kernel launch.
 """
 import json
@@ -63,7 +63,7 @@ class _Recording:
         self.curve_x, self.series, self.targets = [], {}, {}
         self.next_due, self.last_frame = 0.0, None
         self.frames, self.record_s, self.t0, self.c0 = 0, 0.0, time.perf_counter(), None
-        self.cycles = 0
+        self.cycles, self.setup_s = 0, 0.0
 
     def close(self):
         self.writer.close()
@@ -95,6 +95,8 @@ class PhaseRecorder:
         if rec is None or rec.key != key:
             self._finish()
             rec = self.current = self._open(key, engine, kw)
+            rec.setup_s = time.perf_counter() - t0     # imports, offscreen context, encoder
+            rec.t0 = t0
         if rec.c0 is None:
             rec.c0 = cycles
         values, targets = {k: v for k, v in kw.items() if k not in ("targets", "total")}, kw.get("targets") or {}
@@ -202,9 +204,10 @@ class PhaseRecorder:
         rec.close()
         wall = time.perf_counter() - rec.t0
         engine_s = max(wall - rec.record_s, 1e-9)
+        per_frame = rec.record_s - rec.setup_s
         report = dict(phase=rec.key, file=rec.path.name, frames=rec.frames, cycles=rec.cycles,
-                      engine_s=engine_s, record_s=rec.record_s,
-                      frames_per_s=rec.frames / rec.record_s if rec.record_s > 0 else None,
+                      engine_s=engine_s, record_s=rec.record_s, setup_s=rec.setup_s,
+                      frames_per_s=rec.frames / per_frame if per_frame > 0 else None,
                       cycles_per_s=rec.cycles / engine_s,
                       slowdown=(engine_s + rec.record_s) / engine_s)
         self.done.append(report)
