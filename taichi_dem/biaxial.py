@@ -63,13 +63,6 @@ class StrainTest:
         """Secant modulus (Pa) from the start of the test to axial strain `strain`."""
         return secant_modulus(self.curve, strain)
 
-
-def secant_modulus(curve, strain):
-    """Secant modulus (Pa) of a test curve (columns axial_strain, sigma_axial) from its
-    start to axial strain `strain` (linear interpolation between records)."""
-    ea, sa = np.asarray(curve["axial_strain"]), np.asarray(curve["sigma_axial"])
-    return float((np.interp(strain, ea, sa) - sa[0]) / strain)
-
     @property
     def poisson(self):
         c = self.curve
@@ -81,6 +74,13 @@ def secant_modulus(curve, strain):
         c = self.curve
         ratio = (c["sigma_axial"] - c["sigma_lateral"]) / (c["sigma_axial"] + c["sigma_lateral"])
         return float(np.degrees(np.arcsin(np.clip(ratio.max(), -1, 1))))
+
+
+def secant_modulus(curve, strain):
+    """Secant modulus (Pa) of a test curve (columns axial_strain, sigma_axial) from its
+    start to axial strain `strain` (linear interpolation between records)."""
+    ea, sa = np.asarray(curve["axial_strain"]), np.asarray(curve["sigma_axial"])
+    return float((np.interp(strain, ea, sa) - sa[0]) / strain)
 
 
 def body_state(e):
