@@ -19,7 +19,6 @@ cycles per second over the recorded phases (the one-time set-up, `setup_s`, apar
 the slowdown of those phases ((engine + recording) / engine time, set-up included), written to `DIR/recording.json` and reported at the
 end. A run without a video never builds a recorder: no rendering, no extra kernel launch.
 """
-import json
 import math
 import sys
 import time
