@@ -6,6 +6,7 @@ import pytest
 from taichi_dem import Scene, measure, export
 from taichi_dem.biaxial import prepare_sample, strain_test
 from taichi_dem.engine import LEFT, RIGHT, BOTTOM, TOP
+from homogenize import kinematic
 
 N, A2 = 60, 2.25
 
@@ -77,13 +78,33 @@ def test_stress_from_contacts_equals_wall_stress(samples, case):
         return np.sum(wc["fn"][m] * x[wc["b"][m], d])
     assert moment[0, 0] == pytest.approx(lever(RIGHT, 0) - lever(LEFT, 0), rel=0.02)
     assert moment[1, 1] == pytest.approx(lever(TOP, 1) - lever(BOTTOM, 1), rel=0.02)
-    # the sample JSON's stress is the table's
+    # the sample JSON's stress against the wall stress: the grain contacts carry the wall
+    # force across the box less across the strips between each wall and the centres of
+    # the grains touching it, sigma_xx V = F W - sum fn |x_b - x_wall| (a 9-21 % correction
+    # at 60 grains); the volume is the box's area times the thickness
     described = export.sample_description(e, table, s.scene)
-    assert np.allclose(described["stress"], moment / measure.volume(e), rtol=1e-12)
+    x0, x1, y0, y1 = measure.box(e)
+    volume = (x1 - x0) * (y1 - y0) * e.material.thickness
+    assert described["volume"] == pytest.approx(volume, rel=1e-12)
+    def strips(d, low, high):
+        inside = 0.0
+        for wall, position in ((low, (x0, y0)[d]), (high, (x1, y1)[d])):
+            m = wc["wall"] == wall
+            inside += np.sum(wc["fn"][m] * np.abs(x[wc["b"][m], d] - position))
+        return inside / volume
+    stress = np.array(described["stress"])
+    # measured 5e-5 apart (case 1): the unbalanced forces of the equilibrium
+    assert stress[0, 0] == pytest.approx(walls["xx"] - strips(0, LEFT, RIGHT), rel=5e-3)
+    assert stress[1, 1] == pytest.approx(walls["yy"] - strips(1, BOTTOM, TOP), rel=5e-3)
 
 
 def test_modulus_is_linear_and_quasi_static(samples):
     s = samples[1]
+    s.restore()
+    table = export.grain_contacts(s.engine)
+    voigt = kinematic(np.c_[table["nx"], table["ny"]], np.c_[table["lx"], table["ly"]],
+                      s.engine.material.kn, s.engine.material.kt, measure.volume(s.engine),
+                      groups=0)
     e_1 = strain_test(s, "y", strain=0.01)
     e_half = strain_test(s, "y", strain=0.005)
     e_slow = strain_test(s, "y", strain=0.005, rate=0.5 * e_half.strain_rate)
@@ -92,7 +113,11 @@ def test_modulus_is_linear_and_quasi_static(samples):
     # E(1 %) on earlier samples, 11 % on the wall-confined sample of the second session
     assert e_half.modulus == pytest.approx(e_1.modulus, rel=0.15)
     assert e_slow.modulus == pytest.approx(e_half.modulus, rel=0.03)   # measured 0.1 %
-    assert 0 < e_1.modulus < 1e9
+    # the uniform strain of the kinematic scheme (same contacts, same stiffnesses) is an
+    # upper bound of the elastic network's stiffness, and sliding and the walls soften it
+    # further; the paper finds the scheme close to the DEM: measured E2(1 %) / kinematic
+    # E2 = 0.68, 0.66 (seeds 0, 1), 0.81 and 0.66 (case 2, E2 and E1)
+    assert 0.5 * voigt.E2 < e_1.modulus < voigt.E2
 
 
 @pytest.mark.slow
