@@ -554,12 +554,12 @@ class Engine:
         (by block of candidates c = block + k * blocks, then over blocks; one block on
         CPU), the same on any number of threads. Nothing once `stop` is set."""
         nblk = ti.static(self.wall_blocks)
-        ti.loop_config(serialize=nblk == 1)
-        for blk in range(nblk):
-            if self.stop[None] == 0:
-                fs = ti.Vector([0.0, 0.0, 0.0, 0.0])
-                ks = ti.Vector([0.0, 0.0, 0.0, 0.0])
-                if ti.static(nblk == 1):
+        if ti.static(nblk == 1):
+            ti.loop_config(serialize=True)
+            for _ in range(1):
+                if self.stop[None] == 0:
+                    fs = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                    ks = ti.Vector([0.0, 0.0, 0.0, 0.0])
                     # up to the -1 that ends the list: a loop of unknown length, which the
                     # compiler does not vectorize, i.e. reorder (fast math), so the sums
                     # are those, bit for bit, of the serial atomic adds they replace
@@ -568,24 +568,31 @@ class Engine:
                         fs += self.cand_fn[c]
                         ks += self.cand_k[c]
                         c += 1
-                else:
+                    for wall in ti.static(range(4)):
+                        self.wall_force[wall] = fs[wall]
+                        self.wall_stiffness[wall] = ks[wall]
+        else:
+            for blk in range(nblk):
+                if self.stop[None] == 0:
+                    fs = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                    ks = ti.Vector([0.0, 0.0, 0.0, 0.0])
                     for k in range((self.cand_count[None] - blk + nblk - 1) // nblk):
                         c = blk + k * nblk
                         fs += self.cand_fn[c]
                         ks += self.cand_k[c]
-                self.block_fn[blk] = fs
-                self.block_k[blk] = ks
-        ti.loop_config(serialize=True)
-        for _ in range(1):
-            if self.stop[None] == 0:
-                fs = ti.Vector([0.0, 0.0, 0.0, 0.0])
-                ks = ti.Vector([0.0, 0.0, 0.0, 0.0])
-                for blk in range(nblk):
-                    fs += self.block_fn[blk]
-                    ks += self.block_k[blk]
-                for wall in ti.static(range(4)):
-                    self.wall_force[wall] = fs[wall]
-                    self.wall_stiffness[wall] = ks[wall]
+                    self.block_fn[blk] = fs
+                    self.block_k[blk] = ks
+            ti.loop_config(serialize=True)
+            for _ in range(1):
+                if self.stop[None] == 0:
+                    fs = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                    ks = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                    for blk in range(nblk):
+                        fs += self.block_fn[blk]
+                        ks += self.block_k[blk]
+                    for wall in ti.static(range(4)):
+                        self.wall_force[wall] = fs[wall]
+                        self.wall_stiffness[wall] = ks[wall]
 
     @ti.kernel
     def _find_wall_candidates(self, pl: ti.template()):

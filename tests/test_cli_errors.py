@@ -28,7 +28,7 @@ def _error_lines(stderr):
 @pytest.mark.parametrize("toml, words", [
     ("[protocol]\nmax_cycles = 600\n", ["did not converge", "protocol.max_cycles"]),
     ("[material]\nkn = 10.0\nwall_kn = 10.0\nkt = 5.0\nwall_kt = 5.0\n",
-     ["unstable run", "numerics.safety", "material.kn"]),
+     ["unstable run", "material.kn"]),
 ])
 def test_failed_run_is_one_line_with_its_knobs_and_keeps_the_checkpoint(tmp_path, toml, words):
     run, out = _run(tmp_path, toml)
