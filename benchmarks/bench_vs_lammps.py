@@ -25,7 +25,10 @@ clumps at most ``CLUMP_CHECK_STEPS``, see below): from
 the same state, serial LAMMPS and our engine (float64 and float32, 2 threads, leapfrog
 started at v(-dt/2) = v(0) - dt/2 F(0)/m so that it follows LAMMPS's velocity-Verlet
 trajectory) must agree on the mean disk-disk contact stress (clumps: the mean normal wall
-stress) and the kinetic energy within the relative tolerances ``TOL`` below.
+stress) and the kinetic energy within the relative tolerances ``TOL`` below (clumps: the
+stress only; a dense clump sample is not at rest and its KE measures chaos). Clump physics
+is judged on a deterministic sequence, a clump hitting a wall at three tilts, against
+LAMMPS and the rigid-body closed form (``clump_impact_check``).
 """
 from __future__ import annotations
 
@@ -47,9 +50,16 @@ from benchmarks.engine_peer import clump_scene, disk_scene, run_worker
 TOL = {"disks": dict(stress=1e-3, ke=1e-2), "clumps": dict(stress=2e-2, ke=2e-2)}
 # The dense clump sample is not at rest (KE 0.03 J sloshing between the grains and the
 # springs), and two codes' trajectories of it part chaotically, seeded by the contact
-# lever arm (LAMMPS r, ours r - overlap / 2): KE within 2.6e-3 after 200 steps, 1.8e-3
-# after 600, 11 % after 2000. Its check runs 600 steps: equal physics, before the chaos.
+# lever arm (LAMMPS r, ours r - overlap / 2): KE within 1.8e-3 after 600 steps in one
+# session, 56 % below in another. Its KE is reported, not judged; its mean wall stress is
+# judged (0.6 % in both). The clump physics is judged on a deterministic sequence instead:
+# one clump hitting a wall at IMPACT_ANGLES (its rebound velocity and spin set by its mass,
+# inertia and lever arm), against LAMMPS and the rigid-body closed form (measured: both
+# codes 2.5e-4 v0 and 1e-4 of the spin from the closed form, the clump turning while in
+# contact; ours equal to LAMMPS's printed 6 digits).
 CLUMP_CHECK_STEPS = 600
+IMPACT_ANGLES = (0.0, 0.7, 1.2)
+IMPACT_TOL = dict(velocity=1e-3, omega=1e-3, duration_steps=2, peer=1e-5)   # peer: ours - LAMMPS
 TARGETS = {"disks_small": 0.5, "disks": 1.0, "clumps": 1.0}
 
 
@@ -140,7 +150,7 @@ def physics_check(case, total_steps, threads, binary, log):
         dk = (r["kinetic_energy"] - ref["kinetic_energy"]) / ref["kinetic_energy"]
         tol = TOL[case["scene"]]
         ok = (abs(ds) <= tol["stress"] or (not ref_stress and abs(ours_stress) < 1e-6)) \
-            and abs(dk) <= tol["ke"]
+            and (abs(dk) <= tol["ke"] or case["scene"] == "clumps")   # clumps: see IMPACT_ANGLES
         out["tolerance"] = tol
         out["ours"][p] = dict(mean_stress=r["mean_stress"], kinetic_energy=r["kinetic_energy"],
                               wall_stress=r["wall_stress"], coordination=r["coordination"],
@@ -149,6 +159,67 @@ def physics_check(case, total_steps, threads, binary, log):
             f"({ds:+.2e}), KE {r['kinetic_energy']:.6g} vs {ref['kinetic_energy']:.6g} "
             f"({dk:+.2e}) -> {'ok' if ok else 'FAIL'}")
     return out
+
+
+def ours_clump_wall_impact(offsets, radii, angle, ref, precision="float64"):
+    """Our engine on `lammps_peer.clump_wall_impact`'s sequence, with LAMMPS's body mass
+    and inertia (`ref`): final vx, vy, omega and the contact duration (s)."""
+    from taichi_dem import Assembly, Engine, Material, Numerics, measure
+    m_k = lp.DENSITY * np.pi * np.asarray(radii) ** 2 * lp.THICKNESS
+    body = np.asarray(offsets) - (m_k[:, None] * np.asarray(offsets)).sum(axis=0) / m_k.sum()
+    a = Assembly(x=[[ref["x0"], 0.0]], angle=[angle], mass=[ref["mass"]],
+                 inertia=[ref["inertia"]], area=[np.pi * float(np.sum(np.asarray(radii) ** 2))],
+                 disk_body=np.zeros(len(radii), int), disk_offset=body, disk_radius=radii,
+                 v=[[-0.01, 0.0]])
+    e = Engine(a, (-0.01, 0.01, -0.01, 0.01),
+               Material(kn=lp.KN, kt=lp.KT, mu=0.0, wall_kn=lp.KN, wall_kt=lp.KT, wall_mu=0.0,
+                        density=lp.DENSITY, thickness=lp.THICKNESS),
+               Numerics(dt=ref["dt"], damping=0.0, precision=precision))
+    touching = 0
+    for _ in range(ref["steps"]):
+        e.step()
+        touching += e.wall_force.to_numpy()[0] > 0
+    v, w = measure.synchronous_velocities(e)
+    return dict(vx=float(v[0, 0]), vy=float(v[0, 1]), omega=float(w[0]),
+                duration=touching * ref["dt"])
+
+
+def clump_impact_check(binary, log, a2=1.56, n_members=20, v0=0.01):
+    """One clump (the project's template) hitting a wall at each of IMPACT_ANGLES: LAMMPS
+    and ours (same mass and inertia) against the closed form of a rigid body's elastic
+    impact: impulse J = 2 m_eff v0, m_eff = 1 / (1/m + d^2/I) (d: the lever arm of the
+    touching member), vx = -v0 + J/m, omega = -J d / I, duration pi sqrt(m_eff / kN)."""
+    from taichi_dem.clump_shape import make_clump
+    shape = make_clump(a2, n_members, 1e-3)
+    rows, ok = [], True
+    for angle in IMPACT_ANGLES:
+        ref = lp.clump_wall_impact(shape.offsets, shape.radii, angle, v0, binary=binary)
+        impulse = 2 * ref["m_eff"] * v0
+        closed = dict(vx=-v0 + impulse / ref["mass"], vy=0.0,
+                      omega=-impulse * ref["lever"] / ref["inertia"],
+                      duration=np.pi * np.sqrt(ref["m_eff"] / lp.KN))
+        ours = ours_clump_wall_impact(shape.offsets, shape.radii, angle, ref)
+        w_scale = max(abs(closed["omega"]), v0 / float(shape.radii.max()) * 1e-3)
+        row = dict(angle=angle, closed=closed, lammps={k: ref[k] for k in closed}, ours=ours)
+        for name, got in (("lammps", ref), ("ours", ours)):
+            good = (abs(got["vx"] - closed["vx"]) <= IMPACT_TOL["velocity"] * v0
+                    and abs(got["vy"]) <= IMPACT_TOL["velocity"] * v0
+                    and abs(got["omega"] - closed["omega"]) <= IMPACT_TOL["omega"] * w_scale
+                    and abs(got["duration"] - closed["duration"])
+                    <= IMPACT_TOL["duration_steps"] * ref["dt"])
+            if name == "ours":    # the same sequence as LAMMPS's, to its printed digits
+                good = good and abs(got["vx"] - ref["vx"]) <= IMPACT_TOL["peer"] * v0 \
+                    and abs(got["omega"] - ref["omega"]) <= IMPACT_TOL["peer"] * w_scale
+            row[f"{name}_ok"] = bool(good)
+            ok &= good
+        rows.append(row)
+        log(f"# impact a2={a2} angle {angle}: vx closed {closed['vx']:.6g} LAMMPS "
+            f"{ref['vx']:.6g} ours {ours['vx']:.6g}; omega {closed['omega']:.6g} / "
+            f"{ref['omega']:.6g} / {ours['omega']:.6g}; duration {closed['duration']:.6g} / "
+            f"{ref['duration']:.6g} / {ours['duration']:.6g} -> "
+            f"{'ok' if row['lammps_ok'] and row['ours_ok'] else 'FAIL'}")
+    return dict(case=f"clump a2={a2} x{n_members} wall impact", rows=rows, ok=bool(ok),
+                tolerance=IMPACT_TOL)
 
 
 def print_tables(result):
@@ -182,6 +253,20 @@ def print_tables(result):
                       f"| {o['rel_stress']:+.1e} | {o['kinetic_energy']:.6g} / "
                       f"{c['lammps_kinetic_energy']:.6g} | {o['rel_ke']:+.1e} | "
                       f"{'yes' if o['ok'] else 'NO'} |")
+        print("\n(clumps: KE reported, not judged; the clump physics is judged by the impact check)")
+    impact = result.get("impact")
+    if impact:
+        print(f"\nClump-wall impact ({impact['case']}; tolerances {impact['tolerance']}, "
+              "velocities of v0, spin of its closed form, duration in steps):")
+        print("| angle | vx closed / LAMMPS / ours (m/s) | omega closed / LAMMPS / ours (rad/s) "
+              "| duration closed / LAMMPS / ours (s) | LAMMPS ok | ours ok |")
+        print("|---|---|---|---|---|---|")
+        for r in impact["rows"]:
+            c, l, o = r["closed"], r["lammps"], r["ours"]
+            print(f"| {r['angle']} | {c['vx']:.6g} / {l['vx']:.6g} / {o['vx']:.6g} "
+                  f"| {c['omega']:.6g} / {l['omega']:.6g} / {o['omega']:.6g} "
+                  f"| {c['duration']:.6g} / {l['duration']:.6g} / {o['duration']:.6g} "
+                  f"| {'yes' if r['lammps_ok'] else 'NO'} | {'yes' if r['ours_ok'] else 'NO'} |")
 
 
 def main(argv=None):
@@ -260,8 +345,11 @@ def main(argv=None):
         if not a.no_check and (case["scene"] == "clumps" or a.check_sizes is None
                                or case["n"] in a.check_sizes):
             checks.append(physics_check(case, a.check_steps, a.threads[-1], binaries[0], log))
+    impact = None
+    if not a.no_check and not a.no_clumps:
+        impact = clump_impact_check(binaries[0], log)
     result = dict(rows=rows, lammps=lammps_rows, checks=checks, repeat=a.repeat,
-                  check_steps=a.check_steps, tolerances=TOL)
+                  check_steps=a.check_steps, tolerances=TOL, impact=impact)
     if a.json:
         print(json.dumps(result, indent=1, default=float))
     else:

@@ -550,6 +550,62 @@ def run_lammps_clumps(steps: int, dt: float | None = None, kn: float = KN, kt: f
         total_wall_s=res["wall_total_s"], workdir=str(wd))
 
 
+def clump_wall_impact(offsets, radii, angle: float, v0: float = 0.01, *, gap: float = 1e-6,
+                      kn: float = KN, density: float = DENSITY, thickness: float = THICKNESS,
+                      binary: str | None = None, workdir=None) -> dict:
+    """One rigid clump hits the left wall: a short deterministic check of clump physics.
+
+    Members ``offsets`` (body frame, centred) and ``radii`` (m), body turned by ``angle``,
+    moving at -v0 along x from ``gap`` off the wall at x = -0.01 m; frictionless, no
+    damping, dt = 1/200 of the contact duration. Member masses are density pi r^2 t
+    (their sum is the body mass here); LAMMPS's ``rigid/small`` inertia is that of point
+    masses plus 0.4 m r^2 per member (a sphere's), returned as ``inertia``. Returns
+    mass, inertia, lever (y offset of the touching member), dt, steps, and the body's
+    final vx, vy, omega and the contact duration (s: steps with the tip member in contact).
+    """
+    offsets, radii = np.asarray(offsets, float), np.asarray(radii, float)
+    c, s = math.cos(angle), math.sin(angle)
+    world = offsets @ np.array([[c, s], [-s, c]])
+    reach = radii - world[:, 0]
+    tip = int(np.argmax(reach))
+    m_k = density * math.pi * radii ** 2 * thickness
+    mass = float(m_k.sum())
+    centre = (m_k[:, None] * world).sum(axis=0) / mass
+    world = world - centre
+    inertia = float(np.sum(m_k * np.sum(world ** 2, axis=1)) + 0.4 * np.sum(m_k * radii ** 2))
+    lever = float(world[tip, 1])
+    m_eff = 1.0 / (1.0 / mass + lever ** 2 / inertia)
+    t_c = math.pi * math.sqrt(m_eff / kn)
+    dt = t_c / 200.0
+    x0 = -0.01 + float(reach[tip] + centre[0]) + gap
+    steps = int((gap / v0 + 1.5 * t_c) / dt)
+    pos = world + [x0, 0.0]
+    pk = dict(pos=pos, radius=radii, box=(-0.01, 0.01, -0.01, 0.01),
+              vel=np.tile([-v0, 0.0], (len(radii), 1)))
+    wd = Path(workdir or tempfile.mkdtemp(prefix="lmp_impact_"))
+    try:
+        write_lammps_data(wd / "data.impact", pk, density, thickness, mass=m_k,
+                          mol=np.ones(len(radii), int))
+        text = lammps_input("data.impact", pk["box"], dt, steps, kn, 0.0, 0.0, warmup=0,
+                            skin=0.1 * float(radii.min()), rigid=True, thermo_every=1,
+                            final_dump=None,
+                            thermo_keys=["step", "v_vx", "v_vy", "v_wz", "v_xtip"],
+                            extra=[f"comm_modify vel yes cutoff {_f(4 * float(reach.max()))}",
+                                   f'variable xtip equal "x[{tip + 1}]"',
+                                   'variable vx equal "vcm(all,x)"',
+                                   'variable vy equal "vcm(all,y)"',
+                                   'variable wz equal "omega(all,z)"'])
+        res = run_input(text, binary=binary, workdir=wd)
+    finally:
+        if workdir is None:
+            shutil.rmtree(wd, ignore_errors=True)
+    rows = np.array(res["parsed"]["runs"][-1]["rows"], float)
+    touching = rows[:, 4] - radii[tip] < -0.01
+    return dict(mass=mass, inertia=inertia, lever=lever, tip=tip, x0=x0, dt=dt, steps=steps,
+                vx=float(rows[-1, 1]), vy=float(rows[-1, 2]), omega=float(rows[-1, 3]),
+                duration=float(touching.sum() * dt), m_eff=m_eff)
+
+
 # --------------------------------------------------------------------------- CLI
 
 def _main(argv=None):

@@ -125,3 +125,16 @@ def test_small_clump_run():
     assert res["body_steps_per_s"] > 0
     m = lp.DENSITY * math.pi * 1e-6  # order of a grain mass
     assert res["kinetic_energy"] < 100 * 0.5 * m * 1e-6  # no blow-up
+
+
+@needs_lammps
+def test_clump_wall_impact_matches_lammps_and_the_closed_form():
+    """The race's clump physics check: one a2 = 1.56 clump of 20 members hits a wall at
+    three tilts; LAMMPS's rigid/small and our engine (same mass and inertia) give the
+    rebound velocity and spin of a rigid body's elastic impact, and each other's."""
+    from benchmarks.bench_vs_lammps import clump_impact_check
+    result = clump_impact_check(LMP, lambda line: None)
+    for row in result["rows"]:
+        assert row["lammps_ok"] and row["ours_ok"], row
+    assert abs(result["rows"][1]["closed"]["omega"]) > 10.0     # the tilted impacts spin it
+
