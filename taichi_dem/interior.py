@@ -44,17 +44,21 @@ def _inside(points, rect):
 
 
 def _disk_share_inside(xy, r, rect, samples=16):
-    """Area share of each disk inside `rect`: the share of the cell centres of a
-    `samples` x `samples` grid over the disk's bounding square, inside the disk, that
-    also lie inside `rect` (exact for disks wholly in or out)."""
+    """Area share of each disk inside `rect`: 1 or 0 for disks wholly in or out; for the
+    disks the edge cuts, the share of the cell centres of a `samples` x `samples` grid over
+    the disk's bounding square, inside the disk, that also lie inside `rect`."""
+    x0, x1, y0, y1 = rect
+    inner = np.min([xy[:, 0] - x0, x1 - xy[:, 0], xy[:, 1] - y0, y1 - xy[:, 1]], axis=0)
+    share = (inner > 0).astype(float)
+    cut = np.abs(inner) < r
     u = (np.arange(samples) + 0.5) / samples * 2 - 1
     gx, gy = np.meshgrid(u, u)
     keep = gx**2 + gy**2 <= 1
     offsets = np.stack([gx[keep], gy[keep]], axis=1)
-    pts = xy[:, None, :] + r[:, None, None] * offsets[None, :, :]
-    x0, x1, y0, y1 = rect
+    pts = xy[cut, None, :] + r[cut, None, None] * offsets[None, :, :]
     inside = ((pts[..., 0] >= x0) & (pts[..., 0] < x1) & (pts[..., 1] >= y0) & (pts[..., 1] < y1))
-    return inside.mean(axis=1)
+    share[cut] = inside.mean(axis=1)
+    return share
 
 
 def describe(e, table, margin):
