@@ -91,7 +91,7 @@ def test_tiny_sweep_writes_everything_and_skips_finished(tmp_path):
         assert f"figures/{key}.png" in report and f"figures/{key}.png" in md
     assert "media/equilibrium.png" in report and video.name in report
     trend_lines = [line for line in md.splitlines() if line.startswith("| ") and "**" in line]
-    assert len(trend_lines) == 6
+    assert len(trend_lines) == len(study.trends([]))
     assert all(any(s in line for s in ("**shown**", "**not shown**", "**not testable with this sweep**"))
                for line in trend_lines)
     for name in SAMPLES:
