@@ -116,8 +116,11 @@ def run(args):
 
 
 def table(folder):
+    """Markdown table of the runs in `folder`: moduli in MPa, `ratio` the modulus along
+    the grains over the one across them (E1/E2 for cases 1, 2; E2/E1 for case 3) at 1 %,
+    `ratio_0.1` at 0.1 %, and of both schemes on the sample's contact table."""
     rows = [json.loads(p.read_text()) for p in sorted(Path(folder).glob("*.json"))]
-    cols = ("name", "grains", "case", "order", "angle_deg", "porosity", "coordination",
+    cols = ("name", "case", "order", "angle_deg", "box_aspect", "porosity", "coordination",
             "phi_fit", "E1", "E2", "ratio", "ratio_0.1", "ratio_static", "ratio_kinematic",
             "sliding_E1", "sliding_E2", "prep_min")
     print("| " + " | ".join(cols) + " |")

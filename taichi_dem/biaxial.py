@@ -479,7 +479,8 @@ def run_biaxial(scene, out, progress=None, pictures=True, resume=False, checkpoi
         peak_friction_angle_deg=full.peak_friction_angle if full else None,
         inertial_number=tests["E2"].inertial_number, strain_rate=tests["E2"].strain_rate,
         dt=e.dt, dt_critical=e.dt_critical, cycles=sample.cycles,
-        precision=n.precision, arch=n.arch, update_every=n.update_every, resumed=bool(resume),
+        precision=n.precision, arch=e.arch, arch_requested=n.arch, update_every=n.update_every,
+        resumed=bool(resume),
         timings=timings, wall_time_s=elapsed0 + time.perf_counter() - start,
         scene=scene.to_dict())
     write_json(out / "summary.json", summary)
