@@ -458,7 +458,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
         what = f"a2 = {a2}, case {case}" if is_clump else "disks"
         path = figdir / f"rose_case{case}.png"
         plots.plot_rose(theta, model=models, path=path,
-                        title=f"P(theta), {what} ({theta.size} contacts)")
+                        title=f"P(theta), {what} ({theta.size} contacts; paper Fig. 8b)")
         figs[f"rose_case{case}"] = (path, f"Rose diagram of contact normals P(theta), {what}, "
                                           "all seeds pooled, with Eq. 3 and the fitted phi (paper Fig. 8b).")
 
@@ -474,7 +474,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
         path = figdir / f"{key}.png"
         note = "" if main_case == 1 else " (for aligned grains Eq. 2 holds for theta_a - theta_a_max, not theta_a)"
         plots.plot_angle_histogram({"theta_a": ta, "theta_b": tb}, bins=18, models=models, path=path,
-                                   title=f"a2 = {a2}, case {main_case} ({ta.size} contacts)")
+                                   title=f"a2 = {a2}, case {main_case} ({ta.size} contacts; paper Figs. 6, 7a)")
         figs[key] = (path, f"P(theta_a), P(theta_b) of a2 = {a2}, case {main_case}, against Eq. 2 "
                            f"and the uniform density (paper Figs. 6, 7a){note}.")
         if a2 > 1.0:
@@ -493,7 +493,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
             key = f"branch_a2_{fmt_a2(a2)}"
             path = figdir / f"{key}.png"
             plots.plot_branch_length(lam, bins=24, models=models, range=(lo, hi), path=path,
-                                     title=f"a2 = {a2}, case {main_case} ({lam.size} contacts)")
+                                     title=f"a2 = {a2}, case {main_case} ({lam.size} contacts; paper Fig. 7b)")
             figs[key] = (path, f"Normalised branch length (l - 2B)/(2A - 2B) of a2 = {a2}, case "
                                f"{main_case}, against contacts sampled from Eq. 2 and from the "
                                "isotropic distribution (paper Fig. 7b). A, B of the mean grain "
@@ -515,7 +515,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
             curves[label] = (c["axial_strain"], c["q"], c["volumetric_strain"])
         if curves:
             path = figdir / f"stress_strain_case{case}.png"
-            plots.plot_stress_strain(curves, path=path, title=f"biaxial test, case {case}, seed {seed0}")
+            plots.plot_stress_strain(curves, path=path, title=f"biaxial test, case {case}, seed {seed0} (paper Fig. 10)")
             figs[f"stress_strain_case{case}"] = (
                 path, f"Deviatoric stress q (solid) and volumetric strain (dashed, contraction "
                       f"positive) against axial strain, vertical loading, case {case} (paper Fig. 10).")
@@ -535,7 +535,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
     t = table_of(lambda r: r["porosity"])
     if t:
         path = figdir / "porosity.png"
-        plots.plot_porosity_vs_a2(t, path=path, title="porosity after confinement")
+        plots.plot_porosity_vs_a2(t, path=path, title="porosity after confinement (paper Fig. 11)")
         figs["porosity"] = (path, "Porosity against a2 per case, disks as the a2 = 1 reference "
                                   "(paper Fig. 11); error bars: standard deviation over seeds.")
     t = {}
@@ -550,7 +550,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
             t[f"{e} disks"] = _series(g)
     if t:
         path = figdir / "moduli_dem.png"
-        plots.plot_moduli_vs_a2(t, path=path, title="DEM moduli")
+        plots.plot_moduli_vs_a2(t, path=path, title="DEM moduli (paper Fig. 12)")
         figs["moduli_dem"] = (path, "DEM moduli E1 (horizontal loading) and E2 (vertical) "
                                     "against a2 per case (paper Fig. 12).")
     for case in cases:
@@ -592,7 +592,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
         if t:
             path = figdir / f"moduli_case{case}.png"
             plots.plot_moduli_vs_a2(t, path=path, styles=styles, size=(760, 520),
-                                    title=f"case {case}: DEM and schemes")
+                                    title=f"case {case}: DEM and schemes ({paper})")
             figs[f"moduli_case{case}"] = (
                 path, f"Case {case}: {what} of the DEM against the kinematic and static schemes "
                       "from the analytic distributions at each sample's interior N/V (dashed; "
