@@ -67,13 +67,17 @@ def spatial_order(x, cell):
     return np.lexsort((x[:, 0], col, row))
 
 
+def _centre(box):
+    return np.array([0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3])])
+
+
 def dilation_without_overlap(x, radii, box):
     """Smallest factor s >= 1 such that the centres `x` (n, 2) and the walls `box`
     (xmin, xmax, ymin, ymax), scaled by s about the box centre, leave no two disks and no
     disk and wall overlapping (pairs found with a KD-tree within 2 max(radii))."""
     from scipy.spatial import cKDTree
     x, radii = np.asarray(x, float), np.asarray(radii, float)
-    centre = np.array([0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3])])
+    centre = _centre(box)
     pairs = cKDTree(x).query_pairs(2 * radii.max(), output_type="ndarray")
     s = 1.0
     if len(pairs):
@@ -89,7 +93,7 @@ def dilation_without_overlap(x, radii, box):
 
 def dilate(x, box, factor):
     """Centres and box scaled by `factor` about the box centre."""
-    centre = np.array([0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3])])
+    centre = _centre(box)
     x = centre + factor * (np.asarray(x, float) - centre)
     lo, hi = centre - factor * (centre - [box[0], box[2]]), centre + factor * ([box[1], box[3]] - centre)
     return x, (float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1]))

@@ -13,7 +13,10 @@ class ConvergenceError(RuntimeError):
     """A phase did not reach its criterion within its cycle limit."""
 
 
-def stress_error(engine, target, walls=(LEFT, RIGHT, BOTTOM, TOP)):
+ALL_WALLS = (LEFT, RIGHT, BOTTOM, TOP)
+
+
+def stress_error(engine, target, walls=ALL_WALLS):
     """Largest relative error |sigma_wall - target| / target over `walls`."""
     s = measure.wall_stress(engine)
     return max(abs(s[WALL_NAMES[w]] - target) for w in walls) / target
@@ -51,9 +54,6 @@ def compact_affinely(engine, stress, rate, *, handover=0.5, max_cycles=1_000_000
                 on_chunk(start)
     finally:
         engine.set_affine_compaction(0.0)
-
-
-ALL_WALLS = (LEFT, RIGHT, BOTTOM, TOP)
 
 
 def across_walls(alignment):

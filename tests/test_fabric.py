@@ -46,3 +46,21 @@ def test_orientation_order_of_known_angles():
     s, d = orientation_order(np.full(10, tilt), 2)
     assert s == pytest.approx(np.cos(2 * tilt)) and d == pytest.approx(20.0)
     assert abs(orientation_order(rng.uniform(0, np.pi, 20000), 2)[0]) < 0.03
+
+
+def test_dilation_leaves_no_overlap_and_is_the_smallest():
+    """After the dilation no two disks and no disk and wall overlap, and the tightest pair
+    or wall contact just touches (the factor is the smallest that does it)."""
+    from taichi_dem import generate
+    rng = np.random.default_rng(0)
+    x = rng.uniform(0.1, 0.9, (200, 2))
+    r = rng.uniform(0.02, 0.05, 200)
+    box = (0.0, 1.0, 0.0, 0.8)
+    x[:, 1] *= 0.8
+    s = generate.dilation_without_overlap(x, r, box)
+    y, (x0, x1, y0, y1) = generate.dilate(x, box, s)
+    gap = np.linalg.norm(y[:, None] - y[None], axis=2) - (r[:, None] + r[None])
+    gap = gap[np.triu_indices(len(r), 1)]
+    walls = np.concatenate([y[:, 0] - r - x0, x1 - y[:, 0] - r, y[:, 1] - r - y0, y1 - y[:, 1] - r])
+    tightest = min(gap.min(), walls.min())
+    assert s > 1 and tightest >= -1e-12 and tightest < 1e-12
