@@ -627,6 +627,7 @@ def make_media(spec, folder, outdir, size=(1200, 600), hold=12, fps=12, log=prin
     ``hold`` frames (a sample run without a video keeps its phase states only)."""
     import contextlib
     import shutil
+    from taichi_dem import biaxial
     from viz.compose import FrameLayout
     from viz.render import SnapshotRenderer
     from viz.video import VideoWriter
@@ -645,9 +646,8 @@ def make_media(spec, folder, outdir, size=(1200, 600), hold=12, fps=12, log=prin
             if not f.is_file():
                 continue
             st = dict(np.load(f))
-            scene = dict(box=tuple(float(b) for b in st["box"]), disk_xy=st["disk_xy"],
-                         disk_r=st["disk_r"], disk_grain=st["disk_body"])
-            oriented = not (phase == "compacted" and spec.shape == "clump") and spec.shape != "disk"
+            scene = dict(box=tuple(float(b) for b in st["box"]), **biaxial.drawing(st))
+            oriented = phase != "compacted" and spec.shape != "disk"
             if oriented:
                 scene["orientation"] = st["angle"]
             else:

@@ -25,6 +25,8 @@ class Assembly:
     disk_radius: np.ndarray  # (nd,) m
     v: np.ndarray = None     # (nb, 2) m/s
     w: np.ndarray = None     # (nb,) rad/s
+    semi_axes: np.ndarray = None   # (nb, 2) A, B of exact ellipses (one "member disk" each:
+                                   # its bounding circle, radius A), or None
 
     def __post_init__(self):
         nb = len(self.x)
@@ -42,6 +44,11 @@ class Assembly:
             raise ValueError("disk_body must be non-decreasing body indices in [0, n_bodies)")
         if nd and len(np.unique(self.disk_body)) != nb:
             raise ValueError("every body needs at least one member disk")
+        if self.semi_axes is not None:
+            self.semi_axes = np.asarray(self.semi_axes, float).reshape(nb, 2)
+            if nd != nb or np.any(self.semi_axes[:, 1] <= 0) or \
+                    np.any(self.semi_axes[:, 0] < self.semi_axes[:, 1]):
+                raise ValueError("ellipses need one member per body and semi-axes A >= B > 0")
         if np.any(self.disk_radius <= 0):
             raise ValueError("disk radii must be > 0")
         if np.any(self.mass <= 0) or np.any(self.inertia <= 0):
@@ -54,6 +61,13 @@ class Assembly:
     @property
     def n_disks(self):
         return len(self.disk_body)
+
+    @property
+    def shape(self):
+        """'ellipse', 'clump' or 'disk'."""
+        if self.semi_axes is not None:
+            return "ellipse"
+        return "clump" if self.clumped else "disk"
 
     @property
     def clumped(self):
@@ -69,6 +83,18 @@ class Assembly:
         n = len(r)
         return cls(x=x, angle=np.zeros(n), mass=mass, inertia=0.5 * mass * r**2, area=area,
                    disk_body=np.arange(n), disk_offset=np.zeros((n, 2)), disk_radius=r, v=v, w=w)
+
+    @classmethod
+    def ellipses(cls, x, angle, A, B, density=2650.0, thickness=1.0):
+        """Exact ellipses of semi-axes A >= B (m) at `x`, major axis at `angle` (rad):
+        area pi A B, polar moment m (A^2 + B^2) / 4; the member disk is the bounding circle."""
+        A, B = np.asarray(A, float), np.asarray(B, float)
+        n = len(A)
+        area = np.pi * A * B
+        mass = density * thickness * area
+        return cls(x=x, angle=angle, mass=mass, inertia=0.25 * mass * (A**2 + B**2), area=area,
+                   disk_body=np.arange(n), disk_offset=np.zeros((n, 2)), disk_radius=A.copy(),
+                   semi_axes=np.stack([A, B], axis=1))
 
     @classmethod
     def clumps(cls, x, angle, shapes, shape_index, density=2650.0, thickness=1.0):

@@ -85,15 +85,28 @@ def secant_modulus(curve, strain):
 
 def body_state(e):
     """Arrays describing bodies and member disks now (for the phase state files)."""
-    return dict(x=e.x.to_numpy(), angle=e.angle.to_numpy(), v=e.v.to_numpy(), w=e.w.to_numpy(),
-                disk_xy=measure.disk_positions(e), disk_r=e.radius.to_numpy(),
-                disk_body=measure.disk_bodies(e), box=np.array(measure.box(e)))
+    state = dict(x=e.x.to_numpy(), angle=e.angle.to_numpy(), v=e.v.to_numpy(), w=e.w.to_numpy(),
+                 disk_xy=measure.disk_positions(e), disk_r=e.radius.to_numpy(),
+                 disk_body=measure.disk_bodies(e), box=np.array(measure.box(e)))
+    if e.ellipses:   # the member "disks" are the bounding circles
+        state["semi_axes"] = e.axes.to_numpy()
+    return state
+
+
+def drawing(state):
+    """Render keywords (`viz.render`) for the grains of a body state: their member disks,
+    or filled ellipses where the state has semi-axes."""
+    if "semi_axes" in state:
+        axes = state["semi_axes"]
+        return dict(ellipses=dict(centre=state["x"], A=axes[:, 0], B=axes[:, 1],
+                                  angle=state["angle"]), ellipse_style="filled")
+    return dict(disk_xy=state["disk_xy"], disk_r=state["disk_r"], disk_grain=state["disk_body"])
 
 
 def clump_templates(scene):
-    """One ClumpShape per size class of the mix (radius f R), or None for disks."""
+    """One ClumpShape per size class of the mix (radius f R), or None for disks and ellipses."""
     g = scene.grains
-    if g.shape == "disk":
+    if g.shape != "clump":
         return None
     n = g.clump_disks if g.clump_disks is not None else default_disks(g.a2)
     return [make_clump(g.a2, n, f * g.radius) for f, _ in SIZE_MIX]
@@ -224,18 +237,23 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
         finish("compacted", disks)
 
         t0 = time.perf_counter()
-        if templates is None:
+        if g.shape == "disk":
             e = disks
         else:
-            size_class = np.searchsorted([f * g.radius * 1.0001 for f, _ in SIZE_MIX], radii)
             angles = _orientations(g.case, g.n, rng)
             x, box = disks.x.to_numpy().astype(float), measure.box(disks)
             if p.release_overlaps:
                 x, box = generate.dilate(x, box, generate.dilation_without_overlap(
                     x, disks.radius.to_numpy().astype(float), box))
-            clumps = Assembly.clumps(x, angles, templates, size_class, mat.density,
-                                     mat.thickness)
-            e = Engine(clumps, box, frictionless, scene.numerics)
+            if templates is None:   # exact ellipses of the disks' equivalent radii
+                a = math.sqrt(g.a2)
+                grains = Assembly.ellipses(x, angles, a * radii, radii / a, mat.density,
+                                           mat.thickness)
+            else:
+                size_class = np.searchsorted([f * g.radius * 1.0001 for f, _ in SIZE_MIX], radii)
+                grains = Assembly.clumps(x, angles, templates, size_class, mat.density,
+                                         mat.thickness)
+            e = Engine(grains, box, frictionless, scene.numerics)
             del disks
         timings["replacement_s"] = time.perf_counter() - t0
         e.set_friction(mu=p.confinement_mu)
@@ -352,12 +370,11 @@ def _snapshot(path, e, table, title):
     state = body_state(e)
     x = state["x"]
     contacts = dict(centre_a=x[table["a"]], centre_b=x[table["b"]], fn=table["fn"])
-    img = render_frame(box=tuple(state["box"]), disk_xy=state["disk_xy"],
-                       disk_r=state["disk_r"], disk_grain=state["disk_body"],
+    img = render_frame(box=tuple(state["box"]), **drawing(state),
                        orientation=state["angle"], contacts=contacts, size=(1600, 800),
                        chain_width=0.2 * float(np.median(table["l"])) if len(table["l"]) else None)
     fmax = float(np.max(table["fn"])) if len(table["fn"]) else None
-    save_snapshot(path, img, title=title, force_max=fmax, orientation_key=e.clumped)
+    save_snapshot(path, img, title=title, force_max=fmax, orientation_key=e.clumped or e.ellipses)
 
 
 def _load_curve(path):

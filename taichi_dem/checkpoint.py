@@ -35,6 +35,8 @@ class Checkpoint:
         a = engine.assembly
         data = {f"s_{k}": v for k, v in engine.get_state().items()}
         data.update({f"a_{k}": getattr(a, k) for k in _ASSEMBLY})
+        if a.semi_axes is not None:
+            data["a_semi_axes"] = a.semi_axes
         data.update({f"p_{k}": np.asarray(v) for k, v in arrays.items()})
         meta = dict(meta, phase=phase, saved_at=time.time())
         data["meta"] = np.array(json.dumps(meta))
@@ -50,7 +52,7 @@ class Checkpoint:
         meta = json.loads(str(files.pop("meta")))
         pick = lambda prefix: {k[2:]: v for k, v in files.items() if k.startswith(prefix)}
         asm = pick("a_")
-        assembly = Assembly(**{k: asm[k] for k in _ASSEMBLY})
+        assembly = Assembly(**{k: asm[k] for k in _ASSEMBLY}, semi_axes=asm.get("semi_axes"))
         return dict(meta=meta, state=pick("s_"), assembly=assembly, arrays=pick("p_"))
 
     def clear(self):

@@ -1,11 +1,14 @@
-"""The DEM engine: rigid bodies (disks or clumps of member disks) in a box of four walls.
+"""The DEM engine: rigid bodies (disks, clumps of member disks or exact ellipses) in a box
+of four walls.
 
 Time integration is the central-difference (leapfrog) scheme of PFC: velocities live at
 half steps, `v += dt * (F + F_damp) / m; x += dt * v`, then contact forces at the new
 positions. Local non-viscous damping `F_damp = -alpha |F| sign(v)` acts per degree of
 freedom. A scene of disks compiles no clump code and allocates no clump fields
-(`ti.static` branches on `clumped`); a frictionless phase compiles no shear history
-update (`friction` template argument).
+(`ti.static` branches on `clumped`); a scene of ellipses compiles the contact geometry of
+`ellipse.py` in place of the disks' (`_pair_contact`, `_wall_contact`), each ellipse being
+one "member disk" whose radius is its bounding circle's, the broadphase radius; a
+frictionless phase compiles no shear history update (`friction` template argument).
 """
 import math
 from dataclasses import replace
@@ -13,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 import taichi as ti
 
-from . import runtime
+from . import ellipse, runtime
 from .contact_law import tangent, cross2, normal_force, tangential_force
 from .neighbors import PairList
 from .scene import Material, Numerics, SceneError, validate
@@ -36,6 +39,10 @@ CYCLES_PER_LAUNCH, UNROLL_MIN_DISKS = 2, 1_000
 # Blocks of the ordered wall force sums on a GPU (a fixed number: the same sums on any
 # device); the CPU sums the wall candidates serially.
 WALL_BLOCKS = 256
+# Newton iterations of the ellipse contact normal (a few suffice: ellipse.py) and its
+# tolerance (rad) by precision
+ELLIPSE_ITERATIONS = 40
+ELLIPSE_TOLERANCE = {"float64": 1e-12, "float32": 2e-6}
 
 
 class InstabilityError(RuntimeError):
@@ -46,6 +53,9 @@ def critical_time_step(assembly, material):
     """sqrt(m / k) for the lightest body and the stiffest contact (translation and rotation), s."""
     k = max(material.kn, material.wall_kn)
     dt = math.sqrt(assembly.mass.min() / k)
+    if assembly.semi_axes is not None:   # a normal force at the tip of the major axis
+        A = assembly.semi_axes[:, 0]
+        dt = min(dt, float(np.sqrt(assembly.inertia / (k * A**2)).min()))
     if assembly.clumped:
         b = assembly.disk_body
         arm = np.hypot(*assembly.disk_offset.T) + assembly.disk_radius
@@ -74,6 +84,8 @@ class Engine:
         self.material, self.numerics = material, numerics
         self.assembly = assembly
         self.clumped = assembly.clumped
+        self.ellipses = assembly.semi_axes is not None
+        self.ellipse_tol = ELLIPSE_TOLERANCE[numerics.precision]
         self.with_scale = self.clumped and numerics.update_every > 0
         self.damped = numerics.damping > 0
         nb, nd = assembly.n_bodies, assembly.n_disks
@@ -115,6 +127,10 @@ class Engine:
             self.rot = ti.Vector.field(2, real, nb)      # (cos, sin) of the body angle
             self.disk_f = ti.Vector.field(2, real, nd)   # force on each member, N
             self.disk_t = ti.field(real, nd)             # its torque about the body centre, N m
+        if self.ellipses:
+            self.axes = ti.Vector.field(2, real, nb)         # semi-axes A, B, m
+            self.shape_m = ti.Vector.field(3, real, nb)      # M = A^2 u u^T + B^2 v v^T, m^2
+            self.contact_fail = ti.field(ti.i32, 3)          # [failed, grain a, grain b]
         # walls
         self.wall_pos = ti.field(real, 4)
         self.wall_vel = ti.field(real, 4)
@@ -196,6 +212,9 @@ class Engine:
             self.body_count.from_numpy(counts.astype(np.int32))
             self.body_start.from_numpy((np.cumsum(counts) - counts).astype(np.int32))
             self._place_disks()
+        if self.ellipses:
+            self.axes.from_numpy(a.semi_axes.astype(r))
+            self._orient_ellipses()
 
     def _write_params(self):
         m, n = self.material, self.numerics
@@ -359,6 +378,16 @@ class Engine:
                 self._update_stiffness(self.pairs)
             self._forces(self.pairs, self.frictional, self.dt_value)
         self._pending = True
+        if self.ellipses and self.contact_fail[0]:
+            self._contact_failed()
+
+    def _contact_failed(self):
+        a, b = self.contact_fail[1], self.contact_fail[2]
+        raise InstabilityError(
+            f"unstable run at cycle {self.cycle}, cause: ellipse contact: the contact normal "
+            f"of grains {a} and {b} did not converge in {ELLIPSE_ITERATIONS} Newton steps "
+            f"(tolerance {self.ellipse_tol:g} rad; overlap far beyond the grains' curvature "
+            f"radius?). Raise material.kn or lower the confining stress.")
 
     def finish_forces(self):
         """Add the partner sides of the last pair forces to the bodies if still pending."""
@@ -432,6 +461,8 @@ class Engine:
                         self._place_disk(i)
                         self._check_moved(pl, i, affine, rate, centre, half)
                 else:
+                    if ti.static(self.ellipses):
+                        self._orient_ellipse(b)
                     self._check_moved(pl, b, affine, rate, centre, half)
         ti.loop_config(serialize=True)
         for wall in range(4):
@@ -498,6 +529,16 @@ class Engine:
         o = self.offset[i]
         self.p[i] = self.x[b] + ti.Vector([c * o[0] - s * o[1], s * o[0] + c * o[1]])
 
+    @ti.func
+    def _orient_ellipse(self, b):
+        u = ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])])
+        self.shape_m[b] = ellipse.shape_matrix(u, self.axes[b][0], self.axes[b][1])
+
+    @ti.kernel
+    def _orient_ellipses(self):
+        for b in range(self.nb):
+            self._orient_ellipse(b)
+
     @ti.kernel
     def _place_disks(self):
         for b in range(self.nb):
@@ -524,6 +565,52 @@ class Engine:
         else:
             gap = self.wall_pos[TOP] - p[1]
         return gap
+
+    @ti.func
+    def _pair_contact(self, i, j):
+        """Overlap (m, <= 0: no contact), unit normal from i to j and contact point of
+        member disks (or ellipses) i and j. Ellipses flag a normal that did not converge
+        in `contact_fail`."""
+        overlap = -1.0
+        n = ti.Vector([1.0, 0.0])
+        c = ti.Vector([0.0, 0.0])
+        if ti.static(self.ellipses):
+            ok = 1
+            overlap, n, c, ok = ellipse.pair_contact(self.x[i], self.shape_m[i], self.x[j],
+                                                     self.shape_m[j], self.ellipse_tol,
+                                                     ELLIPSE_ITERATIONS)
+            if ok == 0:
+                if ti.atomic_max(self.contact_fail[0], 1) == 0:
+                    self.contact_fail[1] = i
+                    self.contact_fail[2] = j
+                overlap = -1.0
+        else:
+            pi = self._pos(i)
+            ri = self.radius[i]
+            d = self._pos(j) - pi
+            reach = ri + self.radius[j]
+            dist2 = d.norm_sqr()
+            if dist2 < reach * reach:
+                dist = ti.sqrt(dist2)
+                n = d / dist
+                overlap = reach - dist
+                c = pi + (ri - 0.5 * overlap) * n
+        return overlap, n, c
+
+    @ti.func
+    def _wall_contact(self, i, wall: ti.template()):
+        """Overlap (m, <= 0: no contact) and contact point of member disk (or ellipse) i
+        with `wall`."""
+        n = ti.Vector(_INWARD[wall])
+        p = self._pos(i)
+        overlap = 0.0
+        c = p
+        if ti.static(self.ellipses):
+            overlap, c = ellipse.wall_contact(p, self.shape_m[i], n, self._wall_gap(p, wall))
+        else:
+            overlap = self.radius[i] - self._wall_gap(p, wall)
+            c = p - (self.radius[i] - 0.5 * overlap) * n
+        return overlap, c
 
     @ti.kernel
     def _forces(self, pl: ti.template(), friction: ti.template(), dt: float):
@@ -631,28 +718,20 @@ class Engine:
         """Disk i's wall contacts and owned pairs: its own force and torque sums, and
         what each owned pair puts on its partner."""
         disk_f, disk_t = ti.static(self._disk_force_field(), self._disk_torque_field())
-        pi = self._pos(i)
-        ri = self.radius[i]
         bi = self._body_of(i)
         xi = self.x[bi]
         fi = ti.Vector([0.0, 0.0])
         ti_ = 0.0
         for s in range(pl.start[i], pl.start[i] + pl.count[i]):
             j = pl.partner[s]
-            d = self._pos(j) - pi
-            reach = ri + self.radius[j]
-            dist2 = d.norm_sqr()
+            overlap, n, c = self._pair_contact(i, j)
             force = ti.Vector([0.0, 0.0])
             torque_j = 0.0
-            if dist2 < reach * reach:
-                dist = ti.sqrt(dist2)
-                n = d / dist
-                overlap = reach - dist
+            if overlap > 0:
                 scale = 1.0
                 if ti.static(self.with_scale):
                     scale = pl.scale[s]
                 fn = normal_force(kn * scale, overlap)
-                c = pi + (ri - 0.5 * overlap) * n
                 bj = self._body_of(j)
                 force = fn * n
                 if ti.static(friction):
@@ -672,7 +751,7 @@ class Engine:
             fns = ti.Vector([0.0, 0.0, 0.0, 0.0])
             ks = ti.Vector([0.0, 0.0, 0.0, 0.0])
             for wall in ti.static(range(4)):
-                overlap = ri - self._wall_gap(pi, wall)
+                overlap, c = self._wall_contact(i, wall)
                 if overlap > 0:
                     n = ti.Vector(_INWARD[wall])
                     scale = 1.0
@@ -680,7 +759,6 @@ class Engine:
                         scale = self.wall_scale[i, wall]
                     fn = normal_force(wkn * scale, overlap)
                     force = fn * n
-                    c = pi - (ri - 0.5 * overlap) * n
                     if ti.static(friction):
                         t = tangent(n)
                         slip = self._surface_velocity(bi, c).dot(t)
@@ -729,7 +807,12 @@ class Engine:
 
     @ti.func
     def _pair_overlap(self, i, j):
-        return self.radius[i] + self.radius[j] - (self._pos(j) - self._pos(i)).norm()
+        u = 0.0
+        if ti.static(self.ellipses):
+            u, _, _ = self._pair_contact(i, j)
+        else:
+            u = self.radius[i] + self.radius[j] - (self._pos(j) - self._pos(i)).norm()
+        return u
 
     @ti.kernel
     def _update_stiffness(self, pl: ti.template()):
@@ -878,6 +961,8 @@ class Engine:
             self.wall_scale.from_numpy(state["wall_scale"])
         if self.clumped:
             self._place_disks()
+        if self.ellipses:
+            self._orient_ellipses()
         capacity = state["pair_partner"].shape[1]
         groups = int(state.get("group_capacity", self.pairs.group_capacity))
         pairs = int(np.sum(state["pair_count"]))

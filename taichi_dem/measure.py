@@ -17,33 +17,31 @@ def _gather_pairs(e: ti.template(), pl: ti.template(), overlap: ti.types.ndarray
                   normal: ti.types.ndarray(), scale: ti.types.ndarray()):
     kn = e.params[0]
     for i in range(e.nd):
-        pi = e._pos(i)
         for k in range(pl.count[i]):
             slot = pl.start[i] + k
-            j = pl.partner[slot]
-            d = e._pos(j) - pi
-            dist = d.norm()
-            u = e.radius[i] + e.radius[j] - dist
+            u, n, c = e._pair_contact(i, pl.partner[slot])
             overlap[i, k] = u
             if u > 0:
-                n = d / dist
                 s = 1.0
                 if ti.static(e.with_scale):
                     s = pl.scale[slot]
                 scale[i, k] = s
                 fn[i, k] = kn * s * u
                 ft[i, k] = pl.shear[slot]
-                c = pi + (e.radius[i] - 0.5 * u) * n
                 for a in ti.static(range(2)):
                     point[i, k, a] = c[a]
                     normal[i, k, a] = n[a]
 
 
 @ti.kernel
-def _gather_walls(e: ti.template(), overlap: ti.types.ndarray(), scale: ti.types.ndarray()):
+def _gather_walls(e: ti.template(), overlap: ti.types.ndarray(), point: ti.types.ndarray(),
+                  scale: ti.types.ndarray()):
     for i in range(e.nd):
         for wall in ti.static(range(4)):
-            overlap[i, wall] = e.radius[i] - e._wall_gap(e._pos(i), wall)
+            u, c = e._wall_contact(i, wall)
+            overlap[i, wall] = u
+            for a in ti.static(range(2)):
+                point[i, wall, a] = c[a]
             s = 1.0
             if ti.static(e.with_scale):
                 s = e.wall_scale[i, wall]
@@ -86,13 +84,12 @@ _WALL_NORMAL = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 
 def wall_contacts(e):
     """Member disk-wall contacts: i, wall, b, c, n (into the box), fn, ft, overlap, scale."""
-    overlap, scale = np.zeros((e.nd, 4)), np.ones((e.nd, 4))
-    _gather_walls(e, overlap, scale)
+    overlap, point, scale = np.zeros((e.nd, 4)), np.zeros((e.nd, 4, 2)), np.ones((e.nd, 4))
+    _gather_walls(e, overlap, point, scale)
     i, wall = np.nonzero(overlap > 0)
     n = _WALL_NORMAL[wall]
-    r = e.radius.to_numpy().astype(float)[i]
     u = overlap[i, wall]
-    c = disk_positions(e)[i] - (r - 0.5 * u)[:, None] * n
+    c = point[i, wall]
     fn = e.material.wall_kn * scale[i, wall] * u
     ft = e.wall_shear.to_numpy().astype(float)[i, wall]
     return dict(i=i, wall=wall, b=disk_bodies(e)[i], c=c, n=n, fn=fn, ft=ft, overlap=u,

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import export, measure, protocol
+from . import biaxial, export, measure, protocol
 from .scene import video_phases
 
 __all__ = ["PhaseRecorder", "phase_key", "frame_due"]
@@ -125,15 +125,17 @@ class PhaseRecorder:
             self.renderer = SnapshotRenderer(size)
         test = key in ("e2", "e1", "full")
         strain = (kw.get("targets") or {}).get("axial_strain")
-        oriented = key != "compaction" and engine.clumped
+        oriented = key != "compaction" and (engine.clumped or engine.ellipses)
         layout = FrameLayout(size, panel="test" if test else "preparation", strain_max=strain,
                              orientation_key=oriented)
         pvd = None
         if self.video.paraview:
             from viz.vtkio import PvdSeries
             pvd = PvdSeries(self.folder / "paraview" / f"{key}.pvd")
-        self.static = dict(r=engine.radius.to_numpy().astype(float), grain=measure.disk_bodies(engine),
-                           oriented=oriented)
+        self.static = dict(disk_r=engine.radius.to_numpy().astype(float),
+                           disk_body=measure.disk_bodies(engine), oriented=oriented)
+        if engine.ellipses:
+            self.static["semi_axes"] = engine.axes.to_numpy().astype(float)
         return _Recording(key, self.folder, self.video, self.renderer, layout, pvd)
 
     def _add_point(self, rec, engine, cycles, values, targets, test):
@@ -160,8 +162,8 @@ class PhaseRecorder:
         table = export.grain_contacts(engine)
         a, b, fn = table["a"].astype(np.int64), table["b"].astype(np.int64), table["fn"]
         st = self.static
-        scene = dict(box=tuple(box), disk_xy=xy, disk_r=st["r"], disk_grain=st["grain"],
-                     contacts=dict(centre_a=x[a], centre_b=x[b], fn=fn),
+        grains = biaxial.drawing(dict(st, x=x, angle=angle, disk_xy=xy))
+        scene = dict(box=tuple(box), **grains, contacts=dict(centre_a=x[a], centre_b=x[b], fn=fn),
                      chain_width=0.2 * float(np.median(table["l"])) if len(fn) else None)
         if st["oriented"]:
             scene["orientation"] = angle
@@ -188,8 +190,8 @@ class PhaseRecorder:
         from viz.vtkio import write_vtp_contacts, write_vtp_particles
         folder = self.folder / "paraview" / rec.key
         t = engine.cycle * engine.dt
-        grain = self.static["grain"]
-        g = write_vtp_particles(folder / f"grains_{rec.frames:05d}.vtp", xy, self.static["r"],
+        grain = self.static["disk_body"]
+        g = write_vtp_particles(folder / f"grains_{rec.frames:05d}.vtp", xy, self.static["disk_r"],
                                 time=t, grain=grain, orientation=np.mod(angle[grain], np.pi))
         c = write_vtp_contacts(folder / f"contacts_{rec.frames:05d}.vtp", ca, cb, time=t, fn=fn,
                                ft=table["ft"])

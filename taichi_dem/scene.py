@@ -85,7 +85,8 @@ class Material:
 class Grains:
     """What the grains are (REFERENCE section 1)."""
     n: int = _spec(300, 1, 10_000_000, kind=int, doc="number of grains")
-    shape: str = _spec("clump", kind=str, choices=("disk", "clump"), doc="disk or clump")
+    shape: str = _spec("clump", kind=str, choices=("disk", "clump", "ellipse"),
+                       doc="disk, clump (of member disks, Table 1) or ellipse (exact)")
     a2: float = _spec(1.56, 1.0, 10.0, doc="shape factor a^2 (major/minor)")
     clump_disks: int = _spec(None, 2, 512, kind=int, doc="member disks per clump (None: Table 1)")
     radius: float = _spec(1e-3, 0, open_lo=True, doc="equivalent radius R, m")
@@ -198,7 +199,8 @@ class Scene:
             validate(getattr(self, name), f"{name}.")
         g = self.grains
         if g.shape == "disk" and g.a2 != 1.0:
-            raise SceneError(f"grains.a2={g.a2} needs grains.shape='clump' (disks have a2 = 1.0)")
+            raise SceneError(f"grains.a2={g.a2} needs grains.shape='clump' or 'ellipse' "
+                             "(disks have a2 = 1.0)")
 
     @classmethod
     def from_dict(cls, data):

@@ -1,0 +1,191 @@
+"""Exact ellipse contact geometry (issue 14): plain `ti.func`s of 2-vectors and scalars.
+
+An ellipse of semi-axes A >= B with its major axis along the unit vector u has the support
+function h(n) = sqrt(A^2 (n.u)^2 + B^2 (n.v)^2) (v = u rotated by +90 deg) and the support
+point s(n) = x + (A^2 (n.u) u + B^2 (n.v) v) / h(n), the point farthest along n.
+
+Depth. For two ellipses a, b with D = x_b - x_a and n a unit vector from a to b, the overlap
+along n is f(n) = (s_a(n) - s_b(-n)) . n = h_a(n) + h_b(n) - D.n (REFERENCE section 4). By the
+separating axis theorem the pair overlaps iff f > 0 for every n, and min_n f is the
+penetration depth (the distance from D to the boundary of the Minkowski sum a + (-b)), or
+minus the distance between the ellipses when they are apart. At the minimum both support
+points have their surface normals along n: it is the common normal of the pair. The contact
+normal is that minimiser, the overlap f there, the contact point midway between s_a(n) and
+s_b(-n). With n = (cos phi, sin phi), t = dn/dphi: f' = h_a' + h_b' - D.t and
+f'' = h_a'' + h_b'' + D.n = rho - f (rho: the sum's radius of curvature), so Newton's
+method on f' converges quadratically wherever the overlap is below the curvature radius.
+
+Detection and start. The Perram-Wertheim contact function S(lam) = lam (1 - lam) D^T
+C(lam)^-1 D, C = (1 - lam) M_a + lam M_b (M = A^2 u u^T + B^2 v v^T), has one maximum on
+(0, 1); the ellipses overlap iff max S < 1, exactly. In 2D adj(C) is linear in lam and
+det C quadratic, so S' = 0 is a quartic's root, found by Newton's method inside a
+bisection bracket. Its normal C^-1 D (the common normal of the two ellipses scaled by
+sqrt(max S) about their centres) starts the Newton iteration on f; it is within O(depth / R)
+of the answer, so the iteration lands on the contact's own minimum, not on another
+critical point of f.
+
+Units: lengths in m, angles in rad. Every function works in the engine's real type.
+"""
+import taichi as ti
+
+FAILED = -1e30   # overlap returned by `common_normal` when it did not converge
+
+
+@ti.func
+def _perp(n):
+    return ti.Vector([-n[1], n[0]])
+
+
+@ti.func
+def shape_matrix(u, A, B):
+    """(m00, m01, m11) of M = A^2 u u^T + B^2 v v^T, m^2."""
+    v = _perp(u)
+    A2, B2 = A * A, B * B
+    return ti.Vector([A2 * u[0] * u[0] + B2 * v[0] * v[0],
+                      A2 * u[0] * u[1] + B2 * v[0] * v[1],
+                      A2 * u[1] * u[1] + B2 * v[1] * v[1]])
+
+
+@ti.func
+def support_derivatives(n, m):
+    """h(n), dh/dphi, d2h/dphi2 of the ellipse of shape matrix m, at the unit normal n."""
+    t = _perp(n)
+    mn = ti.Vector([m[0] * n[0] + m[1] * n[1], m[1] * n[0] + m[2] * n[1]])
+    mt = ti.Vector([m[0] * t[0] + m[1] * t[1], m[1] * t[0] + m[2] * t[1]])
+    q = n.dot(mn)
+    q1 = 2.0 * t.dot(mn)
+    q2 = 2.0 * (t.dot(mt) - q)
+    h = ti.sqrt(q)
+    h1 = 0.5 * q1 / h
+    h2 = (0.5 * q2 - h1 * h1) / h
+    return h, h1, h2
+
+
+@ti.func
+def support_point(x, n, m):
+    """s(n) = x + M n / h(n): the point of the ellipse (centre x, shape matrix m) farthest along n."""
+    mn = ti.Vector([m[0] * n[0] + m[1] * n[1], m[1] * n[0] + m[2] * n[1]])
+    return x + mn / ti.sqrt(n.dot(mn))
+
+
+@ti.func
+def perram_wertheim(d, ma, mb, tol):
+    """max over lam of S(lam) and the normal C(lam)^-1 D (unit, from a to b) there.
+
+    d: centre b minus centre a; ma, mb: shape matrices. S >= 1: the ellipses are apart or
+    just touch. tol: relative tolerance on lam."""
+    e = mb - ma
+    # adj(C) = adj(Ma) + lam adj(E): q(lam) = D^T adj(C) D = q0 + lam q1
+    q0 = ma[2] * d[0] * d[0] - 2.0 * ma[1] * d[0] * d[1] + ma[0] * d[1] * d[1]
+    q1 = e[2] * d[0] * d[0] - 2.0 * e[1] * d[0] * d[1] + e[0] * d[1] * d[1]
+    # det C(lam) = d0 + d1 lam + d2 lam^2
+    d0 = ma[0] * ma[2] - ma[1] * ma[1]
+    d2 = e[0] * e[2] - e[1] * e[1]
+    d1 = mb[0] * mb[2] - mb[1] * mb[1] - d0 - d2
+    lo, hi = 0.0, 1.0
+    lam = 0.5
+    for _ in range(60):
+        q = q0 + lam * q1
+        num = lam * (1.0 - lam) * q                              # N
+        num1 = (1.0 - 2.0 * lam) * q + lam * (1.0 - lam) * q1    # N'
+        num2 = -2.0 * q + 2.0 * (1.0 - 2.0 * lam) * q1           # N''
+        den = d0 + lam * (d1 + lam * d2)                         # Q
+        den1 = d1 + 2.0 * lam * d2
+        g = num1 * den - num * den1                              # sign of S'
+        g1 = num2 * den - num * 2.0 * d2
+        if g > 0:
+            lo = lam
+        else:
+            hi = lam
+        step = 0.5 * (lo + hi)
+        if g1 < 0:
+            step = lam - g / g1
+            if ti.abs(step - lam) <= tol:
+                break
+            if step <= lo or step >= hi:
+                step = 0.5 * (lo + hi)
+        if hi - lo <= tol:
+            break
+        lam = step
+    q = q0 + lam * q1
+    s = lam * (1.0 - lam) * q / (d0 + lam * (d1 + lam * d2))
+    c = ma + lam * e
+    w = ti.Vector([c[2] * d[0] - c[1] * d[1], -c[1] * d[0] + c[0] * d[1]])  # adj(C) D
+    return s, w.normalized()
+
+
+@ti.func
+def common_normal(d, ma, mb, n0, tol, max_iter: ti.template()):
+    """Minimise f(n) = h_a(n) + h_b(n) - D.n over n = cos(p) n0 + sin(p) t0 from p = 0.
+
+    Newton's method on f'(p) = 0, kept inside a bracket [lo, hi] with f'(lo) < 0 < f'(hi)
+    once one is found (bisection when a step leaves it); before that, a step where f is
+    not convex or would turn n by more than 0.25 rad is 0.25 rad downhill. Returns
+    (f, n, converged): the overlap (m, negative: the pair is apart) at the normal n where
+    the step fell below `tol` rad, and 1 (0 and FAILED if it never did)."""
+    t0 = _perp(n0)
+    p, lo, hi = 0.0, 0.0, 0.0
+    bracket = 0
+    ok = 0
+    n = n0
+    for _ in range(max_iter):
+        n = ti.cos(p) * n0 + ti.sin(p) * t0
+        ha, ha1, ha2 = support_derivatives(n, ma)
+        hb, hb1, hb2 = support_derivatives(n, mb)
+        f1 = ha1 + hb1 - d.dot(_perp(n))
+        f2 = ha2 + hb2 + d.dot(n)
+        if f1 < 0:
+            lo = p
+        else:
+            hi = p
+        if bracket == 0 and lo < hi:
+            bracket = 1       # f' < 0 at lo, > 0 at hi: a minimum between them
+        elif bracket == 0:
+            lo, hi = p, p     # no bracket yet: only the last point counts
+        step = -0.25 * ti.math.sign(f1)
+        if f2 > 0 and ti.abs(f1) < 0.25 * f2:
+            step = -f1 / f2
+        if ti.abs(step) <= tol:
+            ok = 1
+            break
+        if bracket == 1 and (p + step <= lo or p + step >= hi):
+            step = 0.5 * (lo + hi) - p
+        p += step
+    f = FAILED
+    if ok == 1:
+        ha, _, _ = support_derivatives(n, ma)
+        hb, _, _ = support_derivatives(n, mb)
+        f = ha + hb - d.dot(n)
+    return f, n, ok
+
+
+@ti.func
+def pair_contact(xa, ma, xb, mb, tol, max_iter: ti.template()):
+    """Contact of ellipses a and b (centres x, shape matrices m).
+
+    Returns (overlap, n, c, ok): overlap > 0 when they overlap (else -1 and nothing
+    else computed), the unit normal from a to b, the contact point midway between
+    s_a(n) and s_b(-n), ok = 0 if the normal did not converge."""
+    d = xb - xa
+    overlap = -1.0
+    n = ti.Vector([1.0, 0.0])
+    c = xa
+    ok = 1
+    s, n0 = perram_wertheim(d, ma, mb, tol)
+    if s < 1.0:
+        f, nn, conv = common_normal(d, ma, mb, n0, tol, max_iter)
+        ok = conv
+        n = nn
+        overlap = ti.max(f, 0.0)
+        c = 0.5 * (support_point(xa, n, ma) + support_point(xb, -n, mb))
+    return overlap, n, c, ok
+
+
+@ti.func
+def wall_contact(x, m, inward, gap):
+    """Contact with a wall whose normal `inward` points into the box, the centre `gap`
+    (m) inside it: overlap h(inward) - gap and the contact point midway between the
+    ellipse's deepest point s(-inward) and the wall line."""
+    deepest = support_point(x, -inward, m)
+    overlap = (x - deepest).dot(inward) - gap
+    return overlap, deepest + 0.5 * overlap * inward
