@@ -55,6 +55,9 @@ def parser():
                    help="shape factors (default 1.0 1.21 1.56 2.25 3.0); 1.0 gives the disk reference")
     p.add_argument("--cases", type=int, nargs="+", default=list(study.CASES), choices=study.CASES,
                    help="orientation cases (default 1 2 3)")
+    p.add_argument("--shape", default="clump", choices=study.GRAIN_SHAPES,
+                   help="grain model for a2 > 1: clump (member disks, Table 1; default) or "
+                        "ellipse (exact)")
     p.add_argument("--no-round-clumps", action="store_true",
                    help="leave out the 12-disk circular clumps (a2 = 1.0, case 1) beside the disks")
     p.add_argument("--full-strain", type=float, default=None,
@@ -130,7 +133,8 @@ def main(argv=None):
             except ImportError:
                 raise study.StudyError('--scheduler/--dask needs Dask: pip install "dask[distributed]"') from None
         base = base_scene(args, grains, full, threads)
-        specs = study.plan(args.a2, args.cases, seeds, round_clumps=not args.no_round_clumps)
+        specs = study.plan(args.a2, args.cases, seeds, round_clumps=not args.no_round_clumps,
+                           shape=args.shape)
         from taichi_dem.biaxial import clump_templates
         scenes = {}
         for spec in specs:

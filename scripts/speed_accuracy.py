@@ -21,7 +21,7 @@ needed) and the frontier plot OUT/speed_accuracy.png.
     python scripts/speed_accuracy.py --grains 60 --knobs clump_disks,fig4 --resume
 
 Knobs (`--knobs`, comma separated, default all): clump_disks, update_every, safety,
-precision, damping, inertial_number, seed, fig4, compile_friction, compile_clump.
+precision, damping, inertial_number, seed, fig4, shape, compile_friction, compile_clump.
 """
 import argparse
 import copy
@@ -87,6 +87,9 @@ def knob_table(args):
         ("disk", spec(disk)),
         ("8-disk clump", spec(_with(circ, "grains", clump_disks=8))),
         ("12-disk clump", spec(_with(circ, "grains", clump_disks=12)))])
+    knobs["shape"] = (f"grain model at a2 = {args.a2}: member-disk clumps against exact ellipses",
+                      "ellipse", [("ellipse", spec(_with(base, "grains", shape="ellipse"))),
+                                  ("clump", spec(base))])
     frictionless = _with(base, "material", mu=0.0, wall_mu=0.0)
     knobs["compile_friction"] = ("mu = 0: shear history compiled out / in", "out", [
         ("out", spec(frictionless)), ("in", spec(frictionless, patch="friction"))])

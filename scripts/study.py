@@ -83,6 +83,9 @@ def read_csv_columns(path):
 
 
 # --------------------------------------------------------------------------- plan
+GRAIN_SHAPES = ("clump", "ellipse")   # grains with an orientation (disks are the reference)
+
+
 def fmt_a2(a2):
     return str(float(a2))
 
@@ -110,25 +113,28 @@ class SampleSpec:
         return "1" if self.shape == "disk" else str(self.case)
 
 
-def plan(a2_values=PAPER_A2, cases=CASES, seeds=(0,), round_clumps=True):
+def plan(a2_values=PAPER_A2, cases=CASES, seeds=(0,), round_clumps=True, shape="clump"):
     """The samples of a sweep, longest first (more member disks per grain).
 
     ``a2 = 1.0`` gives the disk reference once per seed (case 1: orientation means nothing
-    for disks) and, when case 1 is swept and ``round_clumps``, the 12-disk circular clumps
-    of Table 1 in case 1 (same shape as the disks, rough surface: shows the clump model's
-    own effect). ``a2 > 1`` gives clumps for every case.
+    for disks) and, when case 1 is swept, clumps are the grains and ``round_clumps``, the
+    12-disk circular clumps of Table 1 in case 1 (same shape as the disks, rough surface:
+    shows the clump model's own effect). ``a2 > 1`` gives grains of ``shape`` ('clump' or
+    'ellipse', exact) for every case.
     """
+    if shape not in GRAIN_SHAPES:
+        raise StudyError(f"shape={shape!r} is not one of {list(GRAIN_SHAPES)}")
     specs = []
     for seed in seeds:
         for a2 in sorted({float(a) for a in a2_values}, reverse=True):
             if a2 == 1.0:
                 specs.append(SampleSpec(1.0, 1, "disk", int(seed)))
-                if round_clumps and 1 in cases:
+                if round_clumps and 1 in cases and shape == "clump":
                     specs.append(SampleSpec(1.0, 1, "clump", int(seed)))
                 continue
             for case in sorted(set(int(c) for c in cases)):
-                specs.append(SampleSpec(a2, case, "clump", int(seed)))
-    specs.sort(key=lambda s: (-s.a2 if s.shape == "clump" else 0.0, s.case, s.seed))
+                specs.append(SampleSpec(a2, case, shape, int(seed)))
+    specs.sort(key=lambda s: (-s.a2 if s.shape != "disk" else 0.0, s.case, s.seed))
     return specs
 
 
@@ -351,7 +357,7 @@ def sample_row(spec, folder):
             row[f"E1_{scheme}_{tag}"], row[f"E2_{scheme}_{tag}"] = m.E1, m.E2
     fit = homogenize.fit_phi(table["theta"])
     row["phi_fit"], row["phi_fit_se"] = fit["phi"], fit["stderr"]
-    row["phi_eq3"] = phi_eq3(spec.a2, spec.case) if spec.shape == "clump" and spec.case in (2, 3) else 0.0
+    row["phi_eq3"] = phi_eq3(spec.a2, spec.case) if spec.shape in GRAIN_SHAPES and spec.case in (2, 3) else 0.0
     return row
 
 
@@ -367,11 +373,16 @@ def write_results(rows, path):
     return write_text(path, "\n".join(lines) + "\n")
 
 
-def group(rows, value, shape="clump", case=None):
-    """``{a2: (mean, std, n)}`` of ``value(row)`` over seeds, for one shape (and case)."""
+def _is(shape, wanted):
+    return shape in GRAIN_SHAPES if wanted == "grains" else shape == wanted
+
+
+def group(rows, value, shape="grains", case=None):
+    """``{a2: (mean, std, n)}`` of ``value(row)`` over seeds, for one shape (and case);
+    shape 'grains': clumps or ellipses, any grain but the disk reference."""
     out = {}
     for r in rows:
-        if r["shape"] != shape or (case is not None and r["case"] != case):
+        if not _is(r["shape"], shape) or (case is not None and r["case"] != case):
             continue
         v = value(r)
         if v is None or not np.isfinite(v):
@@ -434,7 +445,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
     figdir.mkdir(parents=True, exist_ok=True)
     figs = {}
     done = [s for s in specs if finished(folders[s])]
-    clumps = [s for s in done if s.shape == "clump"]
+    clumps = [s for s in done if s.shape in GRAIN_SHAPES]
     cases = sorted({s.case for s in clumps})
     radius = 1e-3
     if done:
@@ -449,7 +460,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
         a2 = max(s.a2 for s in pool)
         sel = [s for s in pool if s.a2 == a2]
         theta = _pooled(sel, folders, "theta", lambda s: True)
-        is_clump = sel[0].shape == "clump"
+        is_clump = sel[0].shape in GRAIN_SHAPES
         phi = phi_eq3(a2, case) if is_clump and case in (2, 3) else 0.0
         from homogenize import fit_phi
         fit = fit_phi(theta)["phi"] if theta.size else float("nan")
@@ -502,7 +513,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
     # stress-strain and volumetric curves, one figure per case (first seed)
     for case in cases or [1]:
         curves = {}
-        pool = [s for s in done if (s.shape == "disk" and case == 1) or (s.shape == "clump" and s.case == case)]
+        pool = [s for s in done if (s.shape == "disk" and case == 1) or (s.shape in GRAIN_SHAPES and s.case == case)]
         seed0 = min((s.seed for s in pool), default=0)
         for s in sorted(pool, key=lambda s: (s.a2, s.shape != "disk")):
             if s.seed != seed0:
@@ -524,7 +535,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
     def table_of(value, label_fmt="{}"):
         t = {}
         for case in cases:
-            g = group(rows, value, "clump", case)
+            g = group(rows, value, "grains", case)
             if g:
                 t[label_fmt.format(f"case {case}")] = _series(g)
         g = group(rows, value, "disk")
@@ -541,7 +552,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
     t = {}
     for case in cases:
         for e in ("E1", "E2"):
-            g = group(rows, lambda r, e=e: r[e], "clump", case)
+            g = group(rows, lambda r, e=e: r[e], "grains", case)
             if g:
                 t[f"{e} case {case}"] = _series(g)
     for e in ("E1", "E2"):
@@ -556,7 +567,7 @@ def make_figures(specs, rows, folders, figdir, log=print):
     for case in cases:
         t, styles = {}, {}
 
-        def add(label, value, style=None, shape="clump"):
+        def add(label, value, style=None, shape="grains"):
             g = group(rows, value, shape, case)
             if g:
                 t[label] = _series(g)
@@ -613,7 +624,7 @@ def media_sample(specs, name=None):
     case 1 (clumps), first seed; None if `specs` is empty."""
     pick = [s for s in specs if s.name == name] if name else []
     if not pick and specs:
-        case1 = [s for s in specs if s.case == 1 and s.shape == "clump"] or list(specs)
+        case1 = [s for s in specs if s.case == 1 and s.shape in GRAIN_SHAPES] or list(specs)
         top = max(s.a2 for s in case1)
         pick = sorted((s for s in case1 if s.a2 == top), key=lambda s: s.seed)
     return pick[0] if pick else None
@@ -682,7 +693,7 @@ def make_media(spec, folder, outdir, size=(1200, 600), hold=12, fps=12, log=prin
 # --------------------------------------------------------------------------- trends
 def _case1_mean_E(rows, key1="E1", key2="E2"):
     """``{a2: mean over seeds of (E1 + E2)/2}``, case 1 clumps with the disks at a2 = 1."""
-    g = group(rows, lambda r: 0.5 * (r[key1] + r[key2]), "clump", 1)
+    g = group(rows, lambda r: 0.5 * (r[key1] + r[key2]), "grains", 1)
     d = group(rows, lambda r: 0.5 * (r[key1] + r[key2]), "disk")
     if 1.0 in d:
         g[1.0] = d[1.0]
@@ -701,7 +712,7 @@ def trends(rows):
         out.append(dict(trend=trend, paper=paper, status=status, detail=detail))
 
     # 1. case 1 isotropy
-    g1 = group(rows, lambda r: abs(r["E1"] - r["E2"]) / (r["E1"] + r["E2"]), "clump", 1)
+    g1 = group(rows, lambda r: abs(r["E1"] - r["E2"]) / (r["E1"] + r["E2"]), "grains", 1)
     if g1:
         worst = max(g1, key=lambda a: g1[a][0])
         dev = g1[worst][0]
@@ -713,7 +724,7 @@ def trends(rows):
         add("Case 1 stays isotropic", "E1, E2 within about 7 % of their mean", NT, "no case 1 clumps")
 
     # 2. porosity minimum just above a2 = 1
-    p = group(rows, lambda r: r["porosity"], "clump", 1)
+    p = group(rows, lambda r: r["porosity"], "grains", 1)
     pd = group(rows, lambda r: r["porosity"], "disk")
     ref = pd.get(1.0, p.get(1.0))
     above = {a: v[0] for a, v in p.items() if a > 1.0}
@@ -747,7 +758,7 @@ def trends(rows):
             + " MPa (a2 = 1: disks)")
 
     # 4. case 2 at a2 = 3: E1/E2 > 3
-    g2 = group(rows, lambda r: r["E1"] / r["E2"], "clump", 2)
+    g2 = group(rows, lambda r: r["E1"] / r["E2"], "grains", 2)
     if 3.0 in g2:
         ratio = g2[3.0][0]
         add("Case 2 at a2 = 3.0: E1/E2 > 3", "E1/E2 greater than 3 (E1, E2 52 % from their mean)",
@@ -756,13 +767,13 @@ def trends(rows):
             + ", ".join(f"{a}: {v[0]:.2f}" for a, v in g2.items())
             + "".join(f"; at 0.1 % strain {v[0]:.2f}" for a, v in group(
                 rows, lambda r: r["E1_initial"] / r["E2_initial"] if r.get("E2_initial") else None,
-                "clump", 2).items() if a == 3.0))
+                "grains", 2).items() if a == 3.0))
     else:
         add("Case 2 at a2 = 3.0: E1/E2 > 3", "E1/E2 greater than 3", NT, "needs case 2 at a2 = 3.0")
 
     # 5. Eq. 7: E1(case 2) = E2(case 3)
-    c2 = {k: group(rows, lambda r, k=k: r[k], "clump", 2) for k in ("E1", "E2")}
-    c3 = {k: group(rows, lambda r, k=k: r[k], "clump", 3) for k in ("E1", "E2")}
+    c2 = {k: group(rows, lambda r, k=k: r[k], "grains", 2) for k in ("E1", "E2")}
+    c3 = {k: group(rows, lambda r, k=k: r[k], "grains", 3) for k in ("E1", "E2")}
     common = sorted(set(c2["E1"]) & set(c3["E1"]))
     if common:
         devs = {}
@@ -781,8 +792,8 @@ def trends(rows):
             "needs cases 2 and 3 at the same a2")
 
     # 5b. porosity of cases 2 and 3 close to each other (Fig. 11)
-    p2 = group(rows, lambda r: r["porosity"], "clump", 2)
-    p3 = group(rows, lambda r: r["porosity"], "clump", 3)
+    p2 = group(rows, lambda r: r["porosity"], "grains", 2)
+    p3 = group(rows, lambda r: r["porosity"], "grains", 3)
     both = sorted(set(p2) & set(p3))
     paper_p = "cases 2 and 3 very close (the box's 2:1 aspect does not matter)"
     if both:
@@ -798,8 +809,8 @@ def trends(rows):
     paper_g = "along the grains E increases with a2; across them it peaks at 1.56, then falls"
     series = {}
     for case, along, across in ((2, "E1", "E2"), (3, "E2", "E1")):
-        series[case] = ({a: v[0] for a, v in group(rows, lambda r, k=along: r[k], "clump", case).items()},
-                        {a: v[0] for a, v in group(rows, lambda r, k=across: r[k], "clump", case).items()})
+        series[case] = ({a: v[0] for a, v in group(rows, lambda r, k=along: r[k], "grains", case).items()},
+                        {a: v[0] for a, v in group(rows, lambda r, k=across: r[k], "grains", case).items()})
     testable = [c for c, (al, ac) in series.items()
                 if len(al) >= 3 and min(al) < 1.5 and max(al) > 1.6]
     if testable:
@@ -820,7 +831,7 @@ def trends(rows):
 
     # 5d. Eq. 3: the fitted phi of P(theta) against (a2 - 1)/4 in cases 2, 3
     from homogenize.distributions import phi_eq3
-    fits = {c: group(rows, lambda r: r.get("phi_fit"), "clump", c) for c in (2, 3)}
+    fits = {c: group(rows, lambda r: r.get("phi_fit"), "grains", c) for c in (2, 3)}
     pairs = [(c, a, v[0], phi_eq3(a, c)) for c in (2, 3) for a, v in fits[c].items() if a > 1.0]
     paper_3 = "P(theta) = (1 - phi cos 2 theta) / 2 pi, phi = (a2 - 1)/4 (sign flips for case 3)"
     if pairs:

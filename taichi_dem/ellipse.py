@@ -69,11 +69,12 @@ def support_point(x, n, m):
 
 
 @ti.func
-def perram_wertheim(d, ma, mb, tol):
+def perram_wertheim(d, ma, mb, tol, lam0=0.5):
     """max over lam of S(lam) and the normal C(lam)^-1 D (unit, from a to b) there.
 
     d: centre b minus centre a; ma, mb: shape matrices. S >= 1: the ellipses are apart or
-    just touch. tol: relative tolerance on lam."""
+    just touch. tol: tolerance on lam; lam0: the start (h_a / (h_a + h_b) along D is
+    exact for circles)."""
     e = mb - ma
     # adj(C) = adj(Ma) + lam adj(E): q(lam) = D^T adj(C) D = q0 + lam q1
     q0 = ma[2] * d[0] * d[0] - 2.0 * ma[1] * d[0] * d[1] + ma[0] * d[1] * d[1]
@@ -83,7 +84,7 @@ def perram_wertheim(d, ma, mb, tol):
     d2 = e[0] * e[2] - e[1] * e[1]
     d1 = mb[0] * mb[2] - mb[1] * mb[1] - d0 - d2
     lo, hi = 0.0, 1.0
-    lam = 0.5
+    lam = lam0
     for _ in range(60):
         q = q0 + lam * q1
         num = lam * (1.0 - lam) * q                              # N
@@ -160,24 +161,33 @@ def common_normal(d, ma, mb, n0, tol, max_iter: ti.template()):
 
 
 @ti.func
-def pair_contact(xa, ma, xb, mb, tol, max_iter: ti.template()):
-    """Contact of ellipses a and b (centres x, shape matrices m).
+def pair_contact(xa, ma, xb, mb, reach, tol, max_iter: ti.template()):
+    """Contact of ellipses a and b (centres x, shape matrices m; reach: A_a + A_b, m).
 
     Returns (overlap, n, c, ok): overlap > 0 when they overlap (else -1 and nothing
     else computed), the unit normal from a to b, the contact point midway between
-    s_a(n) and s_b(-n), ok = 0 if the normal did not converge."""
+    s_a(n) and s_b(-n), ok = 0 if the normal did not converge. Cheap exact rejections
+    first: the bounding circles, then the centre line as a separating axis."""
     d = xb - xa
     overlap = -1.0
     n = ti.Vector([1.0, 0.0])
     c = xa
     ok = 1
-    s, n0 = perram_wertheim(d, ma, mb, tol)
-    if s < 1.0:
-        f, nn, conv = common_normal(d, ma, mb, n0, tol, max_iter)
-        ok = conv
-        n = nn
-        overlap = ti.max(f, 0.0)
-        c = 0.5 * (support_point(xa, n, ma) + support_point(xb, -n, mb))
+    dist2 = d.norm_sqr()
+    if dist2 < reach * reach:
+        line = d / ti.sqrt(dist2)
+        ha = ti.sqrt(line.dot(ti.Vector([ma[0] * line[0] + ma[1] * line[1],
+                                         ma[1] * line[0] + ma[2] * line[1]])))
+        hb = ti.sqrt(line.dot(ti.Vector([mb[0] * line[0] + mb[1] * line[1],
+                                         mb[1] * line[0] + mb[2] * line[1]])))
+        if ha + hb > d.dot(line):
+            s, n0 = perram_wertheim(d, ma, mb, tol, ha / (ha + hb))
+            if s < 1.0:
+                f, nn, conv = common_normal(d, ma, mb, n0, tol, max_iter)
+                ok = conv
+                n = nn
+                overlap = ti.max(f, 0.0)
+                c = 0.5 * (support_point(xa, n, ma) + support_point(xb, -n, mb))
     return overlap, n, c, ok
 
 

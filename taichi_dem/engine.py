@@ -577,8 +577,9 @@ class Engine:
         if ti.static(self.ellipses):
             ok = 1
             overlap, n, c, ok = ellipse.pair_contact(self.x[i], self.shape_m[i], self.x[j],
-                                                     self.shape_m[j], self.ellipse_tol,
-                                                     ELLIPSE_ITERATIONS)
+                                                     self.shape_m[j],
+                                                     self.radius[i] + self.radius[j],
+                                                     self.ellipse_tol, ELLIPSE_ITERATIONS)
             if ok == 0:
                 if ti.atomic_max(self.contact_fail[0], 1) == 0:
                     self.contact_fail[1] = i

@@ -127,6 +127,10 @@ def test_plan_disk_reference_once():
     assert "a2_1.0_case_1_disk_seed_1" in names and "a2_3.0_case_3_clump_seed_0" in names
     assert not any(s.a2 == 1.0 and s.case != 1 for s in specs)
     assert len(study.plan([1.0, 2.25], [2], [0])) == 2      # disks + case 2; no round clumps
+    ellipses = study.plan(study.PAPER_A2, study.CASES, seeds=[0], shape="ellipse")
+    assert sorted({s.shape for s in ellipses}) == ["disk", "ellipse"] and len(ellipses) == 1 + 4 * 3
+    with pytest.raises(study.StudyError, match="shape"):
+        study.plan(shape="sphere")
 
 
 def _row(a2, case, shape, E1, E2, porosity, kin, iso):
