@@ -89,7 +89,7 @@ def test_touching_pairs_have_zero_depth_and_pushed_pairs_their_push():
     assert np.allclose(redo, out[k, 5], rtol=1e-12, atol=0)
     # swapping a and b: same depth and contact point, opposite normal
     swap = geometry(pushed, tb, axb, xa, ta, axa)
-    assert np.allclose(swap[:, 5], out[:, 5], rtol=1e-12, atol=1e-18)
+    assert np.allclose(swap[:, 5], out[:, 5], rtol=0, atol=1e-13 * R)   # round-off of h ~ R
     assert np.allclose(swap[:, 1:3], -out[:, 1:3], atol=1e-9)
     assert np.allclose(swap[:, 6:8], out[:, 6:8], atol=1e-12 * R)
 
