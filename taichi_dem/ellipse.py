@@ -116,18 +116,41 @@ def perram_wertheim(d, ma, mb, tol, lam0=0.5):
 
 
 @ti.func
-def common_normal(d, ma, mb, n0, tol, max_iter: ti.template()):
-    """Minimise f(n) = h_a(n) + h_b(n) - D.n over n = cos(p) n0 + sin(p) t0 from p = 0.
+def _newton(d, ma, mb, n0, tol, max_iter: ti.template()):
+    """Plain Newton steps on f'(phi) = 0 from n0, each turning n by -f'/f'' (n <- unit(n +
+    step t)); gives up (converged 0) where f is not convex or a step exceeds 0.25 rad.
+    Returns (f, n, converged)."""
+    n = n0
+    f = FAILED
+    ok = 0
+    for _ in range(max_iter):
+        ha, ha1, ha2 = support_derivatives(n, ma)
+        hb, hb1, hb2 = support_derivatives(n, mb)
+        t = _perp(n)
+        f1 = ha1 + hb1 - d.dot(t)
+        f2 = ha2 + hb2 + d.dot(n)
+        if not (f2 > 0 and ti.abs(f1) < 0.25 * f2):
+            break
+        step = -f1 / f2
+        if ti.abs(step) <= tol:
+            f = ha + hb - d.dot(n)
+            ok = 1
+            break
+        n = (n + step * t).normalized()
+    return f, n, ok
 
-    Newton's method on f'(p) = 0, kept inside a bracket [lo, hi] with f'(lo) < 0 < f'(hi)
-    once one is found (bisection when a step leaves it); before that, a step where f is
-    not convex or would turn n by more than 0.25 rad is 0.25 rad downhill. Returns
-    (f, n, converged): the overlap (m, negative: the pair is apart) at the normal n where
-    the step fell below `tol` rad, and 1 (0 and FAILED if it never did)."""
+
+@ti.func
+def _bracketed(d, ma, mb, n0, tol, max_iter: ti.template()):
+    """Minimise f over n = cos(p) n0 + sin(p) t0 from p = 0: Newton's method on f'(p) = 0
+    kept inside a bracket [lo, hi] with f'(lo) < 0 < f'(hi) once one is found (bisection
+    when a step leaves it); before that, a step where f is not convex or would turn n by
+    more than 0.25 rad is 0.25 rad downhill. Returns (f, n, converged)."""
     t0 = _perp(n0)
     p, lo, hi = 0.0, 0.0, 0.0
     bracket = 0
     ok = 0
+    f = FAILED
     n = n0
     for _ in range(max_iter):
         n = ti.cos(p) * n0 + ti.sin(p) * t0
@@ -147,34 +170,56 @@ def common_normal(d, ma, mb, n0, tol, max_iter: ti.template()):
         if f2 > 0 and ti.abs(f1) < 0.25 * f2:
             step = -f1 / f2
         if ti.abs(step) <= tol:
+            f = ha + hb - d.dot(n)
             ok = 1
             break
         if bracket == 1 and (p + step <= lo or p + step >= hi):
             step = 0.5 * (lo + hi) - p
         p += step
-    f = FAILED
-    if ok == 1:
-        ha, _, _ = support_derivatives(n, ma)
-        hb, _, _ = support_derivatives(n, mb)
-        f = ha + hb - d.dot(n)
     return f, n, ok
 
 
 @ti.func
-def pair_contact(xa, ma, xb, mb, reach, tol, max_iter: ti.template()):
+def common_normal(d, ma, mb, n0, tol, max_iter: ti.template()):
+    """Minimise f(n) = h_a(n) + h_b(n) - D.n from the unit normal n0: Newton's method
+    (a few steps from a good start), else the bracketed search of `_bracketed`.
+
+    Returns (f, n, converged): the overlap (m, negative: the pair is apart) at the normal
+    n where the step fell below `tol` rad, and 1 (0 and FAILED if it never did)."""
+    f, n, ok = _newton(d, ma, mb, n0, tol, 8)
+    if ok == 0:
+        f, n, ok = _bracketed(d, ma, mb, n0, tol, max_iter)
+    return f, n, ok
+
+
+@ti.func
+def pair_contact(xa, ma, xb, mb, reach, tol, max_iter: ti.template(), start):
     """Contact of ellipses a and b (centres x, shape matrices m; reach: A_a + A_b, m).
 
     Returns (overlap, n, c, ok): overlap > 0 when they overlap (else -1 and nothing
     else computed), the unit normal from a to b, the contact point midway between
-    s_a(n) and s_b(-n), ok = 0 if the normal did not converge. Cheap exact rejections
-    first: the bounding circles, then the centre line as a separating axis."""
+    s_a(n) and s_b(-n), ok = 0 if the normal did not converge.
+    start: the pair's normal of the last step, or (0, 0). A pair in contact then is
+    followed by Newton's method from it (the same minimum of f, moved by one step; f <= 0
+    there: apart, by the separating axis); any other pair is tested by cheap exact
+    rejections first (the bounding circles, the centre line as a separating axis), then
+    Perram-Wertheim, whose normal starts the iteration."""
     d = xb - xa
     overlap = -1.0
     n = ti.Vector([1.0, 0.0])
     c = xa
     ok = 1
     dist2 = d.norm_sqr()
-    if dist2 < reach * reach:
+    warm = 0
+    if start.norm_sqr() > 0.5 and dist2 < reach * reach:
+        f, nn, conv = _newton(d, ma, mb, start, tol, 8)
+        if conv == 1:
+            warm = 1
+            n = nn
+            if f > 0:
+                overlap = f
+                c = 0.5 * (support_point(xa, n, ma) + support_point(xb, -n, mb))
+    if warm == 0 and dist2 < reach * reach:
         line = d / ti.sqrt(dist2)
         ha = ti.sqrt(line.dot(ti.Vector([ma[0] * line[0] + ma[1] * line[1],
                                          ma[1] * line[0] + ma[2] * line[1]])))

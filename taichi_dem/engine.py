@@ -275,7 +275,7 @@ class Engine:
         slots = slots or self.nd * max(capacity // 2, 1) + 64
         return PairList(self.nd, capacity, slots, self.real, self._cell_size, self._grid_cells,
                         self.with_scale, self.clumped, self.nb, group_capacity,
-                        serial=(self.serial_light, self.serial_heavy))
+                        serial=(self.serial_light, self.serial_heavy), with_normal=self.ellipses)
 
     # ------------------------------------------------------------- neighbours
     @ti.func
@@ -567,10 +567,11 @@ class Engine:
         return gap
 
     @ti.func
-    def _pair_contact(self, i, j):
+    def _pair_contact(self, i, j, start):
         """Overlap (m, <= 0: no contact), unit normal from i to j and contact point of
-        member disks (or ellipses) i and j. Ellipses flag a normal that did not converge
-        in `contact_fail`."""
+        member disks (or ellipses) i and j. Ellipses: `start`, the pair's normal of the
+        last step ((0, 0): none), starts the iteration; a normal that did not converge is
+        flagged in `contact_fail`."""
         overlap = -1.0
         n = ti.Vector([1.0, 0.0])
         c = ti.Vector([0.0, 0.0])
@@ -579,7 +580,7 @@ class Engine:
             overlap, n, c, ok = ellipse.pair_contact(self.x[i], self.shape_m[i], self.x[j],
                                                      self.shape_m[j],
                                                      self.radius[i] + self.radius[j],
-                                                     self.ellipse_tol, ELLIPSE_ITERATIONS)
+                                                     self.ellipse_tol, ELLIPSE_ITERATIONS, start)
             if ok == 0:
                 if ti.atomic_max(self.contact_fail[0], 1) == 0:
                     self.contact_fail[1] = i
@@ -597,6 +598,14 @@ class Engine:
                 overlap = reach - dist
                 c = pi + (ri - 0.5 * overlap) * n
         return overlap, n, c
+
+    @ti.func
+    def _last_normal(self, pl: ti.template(), s):
+        """Pair slot s's normal of the last step (ellipses; (0, 0) if none)."""
+        start = ti.Vector([0.0, 0.0])
+        if ti.static(self.ellipses):
+            start = pl.normal[s]
+        return start
 
     @ti.func
     def _wall_contact(self, i, wall: ti.template()):
@@ -725,7 +734,9 @@ class Engine:
         ti_ = 0.0
         for s in range(pl.start[i], pl.start[i] + pl.count[i]):
             j = pl.partner[s]
-            overlap, n, c = self._pair_contact(i, j)
+            overlap, n, c = self._pair_contact(i, j, self._last_normal(pl, s))
+            if ti.static(self.ellipses):
+                pl.normal[s] = n if overlap > 0 else ti.Vector([0.0, 0.0])
             force = ti.Vector([0.0, 0.0])
             torque_j = 0.0
             if overlap > 0:
@@ -810,7 +821,7 @@ class Engine:
     def _pair_overlap(self, i, j):
         u = 0.0
         if ti.static(self.ellipses):
-            u, _, _ = self._pair_contact(i, j)
+            u, _, _ = self._pair_contact(i, j, ti.Vector([0.0, 0.0]))
         else:
             u = self.radius[i] + self.radius[j] - (self._pos(j) - self._pos(i)).norm()
         return u
@@ -939,9 +950,11 @@ class Engine:
         state = {name: getattr(self, name).to_numpy() for name in self._STATE_FIELDS}
         if self.with_scale:
             state["wall_scale"] = self.wall_scale.to_numpy()
-        count, partner, shear, scale, group = self.pairs.state()
+        count, partner, shear, scale, group, normal = self.pairs.state()
         state.update(pair_count=count, pair_partner=partner, pair_shear=shear,
                      pair_reference=self.pairs.reference.to_numpy())
+        if normal is not None:
+            state["pair_normal"] = normal
         if scale is not None:
             state["pair_scale"] = scale
             state["pair_group"] = group
@@ -971,7 +984,7 @@ class Engine:
                 pairs > self.pairs.slots:
             self.pairs = self._new_pairs(capacity, groups, max(self.pairs.slots, pairs + 64))
         self.pairs.load(state["pair_count"], state["pair_partner"], state["pair_shear"],
-                        state.get("pair_scale"), state.get("pair_group"))
+                        state.get("pair_scale"), state.get("pair_group"), state.get("pair_normal"))
         self.pairs.reference.from_numpy(state["pair_reference"])
         self._find_wall_candidates(self.pairs)
         self.cycle, self.time = int(state["cycle"]), float(state["time"])

@@ -19,7 +19,7 @@ def _gather_pairs(e: ti.template(), pl: ti.template(), overlap: ti.types.ndarray
     for i in range(e.nd):
         for k in range(pl.count[i]):
             slot = pl.start[i] + k
-            u, n, c = e._pair_contact(i, pl.partner[slot])
+            u, n, c = e._pair_contact(i, pl.partner[slot], e._last_normal(pl, slot))
             overlap[i, k] = u
             if u > 0:
                 s = 1.0

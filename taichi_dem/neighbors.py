@@ -13,8 +13,8 @@ compactly: row i's pairs sit at slots `start[i] .. start[i] + count[i] - 1` of t
 arrays, rows one after another, so the force loop streams them (20,000 disks, 2
 threads: +5-7 % against rows of 12 slots). Overflow of a row, of the reverse lists or of
 the pair arrays is flagged and the caller grows the list and rebuilds (nothing is
-dropped). The shear force history and the stiffness scale of each pair are carried from
-the old list to the new one at every rebuild.
+dropped). The shear force history, the stiffness scale and (ellipses) the contact normal
+of each pair are carried from the old list to the new one at every rebuild.
 """
 import numpy as np
 import taichi as ti
@@ -26,17 +26,19 @@ class PairList:
     pairs in all.
 
     with_scale: allocate a per-pair stiffness scale (clump stiffness update, Eq. 1).
+    with_normal: allocate a per-pair contact normal (ellipses: the last step's normal,
+    (0, 0) while not in contact, starts the next step's Newton iteration).
     cells: (nx, ny) grid capacity; disks outside it are clipped to the border cells.
     """
 
     def __init__(self, n, capacity, slots, real, cell_size, cells, with_scale, clumped,
-                 n_bodies=0, group_capacity=16, serial=(False, False)):
+                 n_bodies=0, group_capacity=16, serial=(False, False), with_normal=False):
         self.n, self.capacity, self.slots, self.real = n, capacity, slots, real
         self.serial_light, self.serial_heavy = serial   # run loops serially (see engine)
         self.n_bodies, self.group_capacity = n_bodies, group_capacity
         self.cell_size = cell_size
         self.cells = cells
-        self.with_scale, self.clumped = with_scale, clumped
+        self.with_scale, self.clumped, self.with_normal = with_scale, clumped, with_normal
         ncell = cells[0] * cells[1]
         # the committed list: row i is slots start[i] .. start[i] + count[i] - 1
         self.count = ti.field(ti.i32, n)
@@ -50,6 +52,9 @@ class PairList:
         self.new_start = ti.field(ti.i32, n)
         self.new_partner = ti.field(ti.i32, (n, capacity))
         self.new_shear = ti.field(real, (n, capacity))
+        if with_normal:
+            self.normal = ti.Vector.field(2, real, slots)
+            self.new_normal = ti.Vector.field(2, real, (n, capacity))
         if with_scale:
             self.scale = ti.field(real, slots)   # kN_disk / kN_grain
             self.new_scale = ti.field(real, (n, capacity))
@@ -149,11 +154,15 @@ class PairList:
                 self.new_shear[i, a] = 0.0
                 if ti.static(self.with_scale):
                     self.new_scale[i, a] = 1.0
+                if ti.static(self.with_normal):
+                    self.new_normal[i, a] = ti.Vector([0.0, 0.0])
                 for b in range(self.start[i], self.start[i] + self.count[i]):
                     if self.partner[b] == j:
                         self.new_shear[i, a] = self.shear[b]
                         if ti.static(self.with_scale):
                             self.new_scale[i, a] = self.scale[b]
+                        if ti.static(self.with_normal):
+                            self.new_normal[i, a] = self.normal[b]
         ti.loop_config(serialize=self.serial_light)
         for i in range(self.n):   # the reverse lists must fit too
             ti.atomic_max(self.most[None], self.new_rev_count[i])
@@ -244,26 +253,30 @@ class PairList:
                 if ti.static(self.with_scale):
                     self.scale[s] = self.new_scale[i, a]
                     self.group[s] = self.new_group[i, a]
+                if ti.static(self.with_normal):
+                    self.normal[s] = self.new_normal[i, a]
 
     def rows(self, values, fill=0):
-        """A pair array (`partner`, `shear`, `scale` or `group`) as NumPy rows (n,
-        capacity), `fill` past each row's count."""
+        """A pair array (`partner`, `shear`, `scale`, `group` or `normal`) as NumPy rows
+        (n, capacity[, 2]), `fill` past each row's count."""
         flat = values.to_numpy()
         count, start = self.count.to_numpy(), self.start.to_numpy()
         k = np.arange(self.capacity)
         used = k[None, :] < count[:, None]
-        out = np.full((self.n, self.capacity), fill, flat.dtype)
+        out = np.full((self.n, self.capacity) + flat.shape[1:], fill, flat.dtype)
         out[used] = flat[(start[:, None] + k[None, :])[used]]
         return out
 
     def state(self):
-        """NumPy rows (count, partner, shear, scale or None, group or None) of the
-        current list, for growing or checkpoints."""
+        """NumPy rows (count, partner, shear, scale or None, group or None, normal or
+        None) of the current list, for growing or checkpoints."""
         scale = self.rows(self.scale, 1) if self.with_scale else None
         group = self.rows(self.group) if self.with_scale else None
-        return self.count.to_numpy(), self.rows(self.partner), self.rows(self.shear), scale, group
+        normal = self.rows(self.normal) if self.with_normal else None
+        return (self.count.to_numpy(), self.rows(self.partner), self.rows(self.shear), scale,
+                group, normal)
 
-    def load(self, count, partner, shear, scale=None, group=None):
+    def load(self, count, partner, shear, scale=None, group=None, normal=None):
         """Fill the current list from NumPy rows of at most `capacity` partners."""
         count = np.asarray(count, np.int32)
         if np.any(count > self.capacity) or count.sum() > self.slots:
@@ -285,6 +298,11 @@ class PairList:
                                   else np.ones(self.slots, dtype))
             if group is not None:
                 self.group.from_numpy(flat(group, np.int32))
+        if self.with_normal:
+            out = np.zeros((self.slots, 2), dtype)
+            if normal is not None:
+                out[:total] = normal[used]
+            self.normal.from_numpy(out)
         self.overflow[None] = 0
         self.build_reverse()
         if self.overflow[None]:

@@ -44,7 +44,8 @@ def _geometry(xa: ti.types.ndarray(), ta: ti.types.ndarray(), axa: ti.types.ndar
         pb = ti.Vector([xb[k, 0], xb[k, 1]])
         s, n0 = ellipse.perram_wertheim(pb - pa, ma, mb, 1e-12)
         f, n, ok = ellipse.common_normal(pb - pa, ma, mb, n0, 1e-12, 40)
-        u, _, c, _ = ellipse.pair_contact(pa, ma, pb, mb, axa[k, 0] + axb[k, 0], 1e-12, 40)
+        u, _, c, _ = ellipse.pair_contact(pa, ma, pb, mb, axa[k, 0] + axb[k, 0], 1e-12, 40,
+                                          ti.Vector([0.0, 0.0]))
         out[k, 0], out[k, 1], out[k, 2], out[k, 3] = f, n[0], n[1], ok
         out[k, 4], out[k, 5], out[k, 6], out[k, 7] = s, u, c[0], c[1]
 
@@ -86,7 +87,7 @@ def test_touching_pairs_have_zero_depth_and_pushed_pairs_their_push():
     # the depth is the support points' distance along the normal, as anyone recomputes it
     k = np.arange(0, len(xa), 97)
     redo = [depth_along(xa[i], ta[i], axa[i], pushed[i], tb[i], axb[i], out[i, 1:3]) for i in k]
-    assert np.allclose(redo, out[k, 5], rtol=1e-12, atol=0)
+    assert np.allclose(redo, out[k, 5], rtol=0, atol=1e-13 * R)
     # swapping a and b: same depth and contact point, opposite normal
     swap = geometry(pushed, tb, axb, xa, ta, axa)
     assert np.allclose(swap[:, 5], out[:, 5], rtol=0, atol=1e-13 * R)   # round-off of h ~ R
@@ -223,15 +224,15 @@ def test_needles_at_10_mpa_converge_or_stop_with_a_clear_message(monkeypatch):
     """a2 = 10 needles confined at 10 MPa: with kN / (stress t) = 150 (the paper's ratio)
     the deepest overlaps (7 % R) pass the tips' curvature radius R / a^3 = 3 % R, every
     normal converges and the run holds the stress; with the paper's kN (ratio 1.5) the
-    overlaps pass the grains' size and the run stops with its cause; with one Newton
-    step allowed, the first contact stops the run naming its grains."""
+    overlaps pass the grains' size and the run stops with its cause; with a Newton
+    tolerance that no step meets, the first contact stops the run naming its grains."""
     rng = np.random.default_rng(7)
     n = 30
     a = math.sqrt(10.0)
     gx = np.stack(np.meshgrid(np.arange(5), np.arange(6)), -1).reshape(-1, 2).astype(float)
-    x = (gx - [2.0, 2.5]) * [7 * R, 1.5 * R]
+    x = (gx - [2.0, 2.5]) * [6.6 * R, 0.8 * R]
     asm = Assembly.ellipses(x, rng.normal(0, 0.2, n), np.full(n, a * R), np.full(n, R / a))
-    box = (-19 * R, 19 * R, -5 * R, 5 * R)
+    box = (-17 * R, 17 * R, -2.6 * R, 2.6 * R)
     stiff = Material(mu=0.3, kn=1.5e9, kt=1e9, wall_kn=1.5e9, wall_kt=1e9)
     e = Engine(asm, box, stiff, Numerics())
     protocol.confine(e, 1e7, max_speed=0.5, max_cycles=100_000, force_ratio=1e-2)
@@ -243,7 +244,7 @@ def test_needles_at_10_mpa_converge_or_stop_with_a_clear_message(monkeypatch):
     e = Engine(asm, box, Material(mu=0.3), Numerics())
     with pytest.raises(InstabilityError, match="cause: overlap"):
         protocol.confine(e, 1e7, max_speed=0.5, max_cycles=100_000, force_ratio=1e-2)
-    monkeypatch.setattr(engine_mod, "ELLIPSE_ITERATIONS", 1)
+    monkeypatch.setattr(engine_mod, "ELLIPSE_TOLERANCE", {"float64": -1.0})   # never met
     e = Engine(asm, box, Material(mu=0.3), Numerics())
     e.set_wall_servo(engine_mod.TOP, 1e7, max_speed=0.5)
     with pytest.raises(InstabilityError, match=r"ellipse contact: .*grains \d+ and \d+"):
