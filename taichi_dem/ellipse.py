@@ -116,13 +116,21 @@ def perram_wertheim(d, ma, mb, tol, lam0=0.5):
 
 
 @ti.func
+def _support(n, m):
+    """h(n) = sqrt(n^T M n), m."""
+    return ti.sqrt(n[0] * (m[0] * n[0] + m[1] * n[1]) + n[1] * (m[1] * n[0] + m[2] * n[1]))
+
+
+@ti.func
 def _newton(d, ma, mb, n0, tol, max_iter: ti.template()):
     """Plain Newton steps on f'(phi) = 0 from n0, each turning n by -f'/f'' (n <- unit(n +
     step t)); gives up (converged 0) where f is not convex or a step exceeds 0.25 rad.
-    Returns (f, n, converged)."""
+    Convergence is quadratic, so a step below 0.1 sqrt(tol) is the last one: the error
+    it leaves is of the order of its square. Returns (f, n, converged)."""
     n = n0
     f = FAILED
     ok = 0
+    last = 0.1 * ti.sqrt(tol)
     for _ in range(max_iter):
         ha, ha1, ha2 = support_derivatives(n, ma)
         hb, hb1, hb2 = support_derivatives(n, mb)
@@ -132,7 +140,10 @@ def _newton(d, ma, mb, n0, tol, max_iter: ti.template()):
         if not (f2 > 0 and ti.abs(f1) < 0.25 * f2):
             break
         step = -f1 / f2
-        if ti.abs(step) <= tol:
+        if ti.abs(step) <= last:
+            if ti.abs(step) > tol:
+                n = (n + step * t).normalized()
+                ha, hb = _support(n, ma), _support(n, mb)
             f = ha + hb - d.dot(n)
             ok = 1
             break

@@ -148,7 +148,7 @@ def _pair_engine(x, angle, axes, numerics=Numerics(damping=0.0), material=Materi
 
 def test_two_ellipse_press_force_is_kn_times_depth_and_clumps_converge_to_it():
     """Fig. 3 for ellipses: two a2 = 3 ellipses pressed along their common normal by a
-    known depth carry kN * depth; 2-member ... 64-member clumps with Eq. 1 approach it."""
+    known depth carry kN * depth; 12-, 32-, 128-member clumps with Eq. 1 approach it."""
     a = math.sqrt(3.0)
     A, B = a * R, R / a
     theta_a, theta_b, theta = 0.3, 1.1, 0.4
@@ -177,8 +177,9 @@ def test_two_ellipse_press_force_is_kn_times_depth_and_clumps_converge_to_it():
         ec._forces(ec.pairs, ec.frictional, 0.0)
         ec._gather(ec.pairs)
         errors.append(abs(np.linalg.norm(ec.f.to_numpy()[1]) / (mat.kn * depth) - 1))
-    assert errors[-1] < errors[0]
-    assert errors[-1] < 0.5
+    # measured: 1.0 (12 members: the scallops do not touch yet), 0.43, 0.06; 512: 0.01
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] < 0.1
 
 
 def test_frictionless_gas_keeps_energy_and_frictional_collisions_angular_momentum():
