@@ -77,6 +77,9 @@ def parser():
     p.add_argument("--force", action="store_true", help="rerun finished samples")
     p.add_argument("--timeout", type=float, default=None, help="seconds allowed per sample")
     p.add_argument("--no-media", action="store_true", help="skip snapshots and video")
+    p.add_argument("--analyse-only", action="store_true",
+                   help="run no sample: results, figures and report of the finished ones "
+                        "(a sweep still running elsewhere, or unfinished)")
     p.add_argument("--checkpoint-every", type=float, default=None, metavar="SECONDS",
                    help="wall time between a sample's checkpoints (engine default 180 s); an "
                         "unfinished sample with a checkpoint of the same scene resumes from it")
@@ -168,6 +171,9 @@ def main(argv=None):
     except study.StudyError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if args.analyse_only and jobs:
+        print(f"study: --analyse-only: {len(jobs)} unfinished samples left out", flush=True)
+        jobs, resumed = [], []
     where = (f"Dask scheduler {args.scheduler}" if args.scheduler else
              f"a local Dask cluster of {args.workers} workers" if args.dask else
              f"{args.workers} local worker processes")
