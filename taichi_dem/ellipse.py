@@ -229,13 +229,9 @@ def pair_contact(xa, ma, xb, mb, reach, tol, max_iter: ti.template(), start):
             n = nn
             if f > 0:
                 overlap = f
-                c = 0.5 * (support_point(xa, n, ma) + support_point(xb, -n, mb))
     if warm == 0 and dist2 < reach * reach:
         line = d / ti.sqrt(dist2)
-        ha = ti.sqrt(line.dot(ti.Vector([ma[0] * line[0] + ma[1] * line[1],
-                                         ma[1] * line[0] + ma[2] * line[1]])))
-        hb = ti.sqrt(line.dot(ti.Vector([mb[0] * line[0] + mb[1] * line[1],
-                                         mb[1] * line[0] + mb[2] * line[1]])))
+        ha, hb = _support(line, ma), _support(line, mb)
         if ha + hb > d.dot(line):
             s, n0 = perram_wertheim(d, ma, mb, tol, ha / (ha + hb))
             if s < 1.0:
@@ -243,7 +239,8 @@ def pair_contact(xa, ma, xb, mb, reach, tol, max_iter: ti.template(), start):
                 ok = conv
                 n = nn
                 overlap = ti.max(f, 0.0)
-                c = 0.5 * (support_point(xa, n, ma) + support_point(xb, -n, mb))
+    if overlap >= 0:
+        c = 0.5 * (support_point(xa, n, ma) + support_point(xb, -n, mb))
     return overlap, n, c, ok
 
 
