@@ -45,8 +45,9 @@ from benchmarks.engine_peer import clump_scene, disk_scene, run_worker
 
 # tolerances of the physics check (relative), per scene, for float64, chosen from the
 # measured differences (benchmarks/README.md: disks 2e-6 in stress and 3e-3 in KE after
-# 2000 steps; dense clumps 1e-3-1e-2). float32 is held to the same numbers and fails the
-# disk KE check (round-off of x += dt v at |x| ~ 0.1 m; see the README).
+# 2000 steps; dense clumps 1e-3-1e-2). float32 is held to the same numbers and passes
+# since its positions are float64 (KE within 2.6e-3 of LAMMPS, 8e-4 of our float64; the
+# first float32, positions in box coordinates, failed by 14-90x; see the README).
 TOL = {"disks": dict(stress=1e-3, ke=1e-2), "clumps": dict(stress=2e-2, ke=2e-2)}
 # The dense clump sample is not at rest (KE 0.03 J sloshing between the grains and the
 # springs), and two codes' trajectories of it part chaotically, seeded by the contact

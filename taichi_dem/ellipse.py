@@ -24,7 +24,8 @@ sqrt(max S) about their centres) starts the Newton iteration on f; it is within 
 of the answer, so the iteration lands on the contact's own minimum, not on another
 critical point of f.
 
-Units: lengths in m, angles in rad. Every function works in the engine's real type.
+Units: lengths in m, angles in rad. Every function works in the engine's real type; the
+centres and the points built from them may be float64 (`pair_contact`).
 """
 import taichi as ti
 
@@ -160,13 +161,15 @@ def common_normal(d, ma, mb, n0, tol, max_iter: ti.template()):
 
 
 @ti.func
-def pair_contact(xa, ma, xb, mb, tol, max_iter: ti.template()):
+def pair_contact(xa, ma, xb, mb, tol, max_iter: ti.template(), d):
     """Contact of ellipses a and b (centres x, shape matrices m).
 
+    d: xb - xa in the type of the contact arithmetic (the engine's centres are float64
+    at either precision and d is their difference cast to the working type; the contact
+    point, built from the centres, keeps their type).
     Returns (overlap, n, c, ok): overlap > 0 when they overlap (else -1 and nothing
     else computed), the unit normal from a to b, the contact point midway between
     s_a(n) and s_b(-n), ok = 0 if the normal did not converge."""
-    d = xb - xa
     overlap = -1.0
     n = ti.Vector([1.0, 0.0])
     c = xa

@@ -9,6 +9,21 @@ freedom. A scene of disks compiles no clump code and allocates no clump fields
 `ellipse.py` in place of the disks' (`_pair_contact`, `_wall_contact`), each ellipse being
 one "member disk" whose radius is its bounding circle's, the broadphase radius; a
 frictionless phase compiles no shear history update (`friction` template argument).
+
+Precision. `numerics.precision` sets the type of everything but positions: velocities,
+forces, masses, contact history and the contact arithmetic. Positions (body centres and
+angles, member disks and their (cos, sin), walls, the Verlet and wall-candidate
+references) are float64 in both precisions: in box coordinates (|x| ~ 0.1 m) a float32
+position resolves only ~1e-8 m, as much as an overlap changes in a step, and an angle
+of ~1 rad only 1e-7 rad, more than a slowly turning clump turns in a step (lost, or
+rounded by tens of per cent); the packing heats up and never settles. Every branch
+vector and gap is a difference of float64 positions cast to the working type (`_rel`),
+so a float32 contact law sees float32 numbers accurate to their own precision; in
+float64 the casts are no-ops and the arithmetic is the one of a float64-only engine.
+The float32 force loop of disks and clumps also takes its lever arms from the float32
+branch vectors (`_pair_arms`, `local_arms`) instead of the float64 contact point: the
+only float64 work per pair left is one subtraction (5 % below the speed of all-float32
+positions, against 11-14 % with float64 arms; benchmarks/README.md).
 """
 import math
 from dataclasses import replace
@@ -81,11 +96,18 @@ class Engine:
         self.arch = runtime.init(numerics.arch, numerics.precision, numerics.threads)
         self.real = real = runtime.real_type(numerics.precision)
         self.np_real = np.float64 if numerics.precision == "float64" else np.float32
+        # positions are float64 at either precision (module docstring)
+        self.pos_real = pos = ti.f64
+        self.np_pos = np.float64
         self.material, self.numerics = material, numerics
         self.assembly = assembly
         self.clumped = assembly.clumped
         self.ellipses = assembly.semi_axes is not None
         self.ellipse_tol = ELLIPSE_TOLERANCE[numerics.precision]
+        # float32 disks and clumps: the force loop's lever arms from float32 branch
+        # vectors (`_pair_arms`); float64 and ellipses: from the float64 contact point
+        self.local_arms = numerics.precision == "float32" and not self.ellipses
+        self.arm_real = real if self.local_arms else pos
         self.with_scale = self.clumped and numerics.update_every > 0
         self.damped = numerics.damping > 0
         nb, nd = assembly.n_bodies, assembly.n_disks
@@ -107,10 +129,10 @@ class Engine:
         self.dt_value = dt
 
         # bodies
-        self.x = ti.Vector.field(2, real, nb)
+        self.x = ti.Vector.field(2, pos, nb)
         self.v = ti.Vector.field(2, real, nb)
         self.f = ti.Vector.field(2, real, nb)
-        self.angle = ti.field(real, nb)
+        self.angle = ti.field(pos, nb)
         self.w = ti.field(real, nb)
         self.torque = ti.field(real, nb)
         self.mass = ti.field(real, nb)
@@ -121,10 +143,10 @@ class Engine:
         if self.clumped:
             self.body = ti.field(ti.i32, nd)
             self.offset = ti.Vector.field(2, real, nd)
-            self.p = ti.Vector.field(2, real, nd)
+            self.p = ti.Vector.field(2, pos, nd)
             self.body_start = ti.field(ti.i32, nb)
             self.body_count = ti.field(ti.i32, nb)
-            self.rot = ti.Vector.field(2, real, nb)      # (cos, sin) of the body angle
+            self.rot = ti.Vector.field(2, pos, nb)       # (cos, sin) of the body angle
             self.disk_f = ti.Vector.field(2, real, nd)   # force on each member, N
             self.disk_t = ti.field(real, nd)             # its torque about the body centre, N m
         if self.ellipses:
@@ -132,7 +154,7 @@ class Engine:
             self.shape_m = ti.Vector.field(3, real, nb)      # M = A^2 u u^T + B^2 v v^T, m^2
             self.contact_fail = ti.field(ti.i32, 3)          # [failed, grain a, grain b]
         # walls
-        self.wall_pos = ti.field(real, 4)
+        self.wall_pos = ti.field(pos, 4)
         self.wall_vel = ti.field(real, 4)
         self.wall_servo = ti.field(ti.i32, 4)
         self.wall_target = ti.field(real, 4)
@@ -141,7 +163,7 @@ class Engine:
         self.wall_shear = ti.field(real, (nd, 4))
         # ordered wall sums: the disks that may touch a wall before the next rebuild
         # (candidates, ascending), each cycle's wall loads of each, summed in that order
-        self.wall_ref = ti.field(real, 4)        # wall positions when they were found
+        self.wall_ref = ti.field(pos, 4)         # wall positions when they were found
         self.cand_count = ti.field(ti.i32, ())
         self.cand = ti.field(ti.i32, nd + 1)    # ends with -1
         self.cand_slot = ti.field(ti.i32, nd)    # disk -> its candidate slot, or -1
@@ -164,7 +186,7 @@ class Engine:
         self.health = ti.field(real, 2)   # [non-finite flag, largest overlap / radius]
 
         self._load_assembly(assembly)
-        self.wall_pos.from_numpy(np.array(box, self.np_real))
+        self.wall_pos.from_numpy(np.array(box, self.np_pos))
         self.servo_alpha, self.max_wall_speed, self.approach_factor = 0.5, 0.05, 1.0
         self.affine_rate = 0.0     # isotropic compaction strain rate of the affine field, 1/s
         self._affine_shrink = 0.0  # affine strain since the last rebuild
@@ -197,9 +219,9 @@ class Engine:
     # ------------------------------------------------------------------ set-up
     def _load_assembly(self, a):
         r = self.np_real
-        self.x.from_numpy(a.x.astype(r))
+        self.x.from_numpy(a.x.astype(self.np_pos))
         self.v.from_numpy(a.v.astype(r))
-        self.angle.from_numpy(a.angle.astype(r))
+        self.angle.from_numpy(a.angle.astype(self.np_pos))
         self.w.from_numpy(a.w.astype(r))
         self.mass.from_numpy(a.mass.astype(r))
         self.inertia.from_numpy(a.inertia.astype(r))
@@ -275,18 +297,18 @@ class Engine:
         slots = slots or self.nd * max(capacity // 2, 1) + 64
         return PairList(self.nd, capacity, slots, self.real, self._cell_size, self._grid_cells,
                         self.with_scale, self.clumped, self.nb, group_capacity,
-                        serial=(self.serial_light, self.serial_heavy))
+                        serial=(self.serial_light, self.serial_heavy), pos_real=self.pos_real)
 
     # ------------------------------------------------------------- neighbours
     @ti.func
     def _pos(self, i):
-        """World position of member disk i."""
-        p = ti.Vector([0.0, 0.0])
-        if ti.static(self.clumped):
-            p = self.p[i]
-        else:
-            p = self.x[i]
-        return p
+        """World position of member disk i (float64)."""
+        return ti.static(self._disk_pos_field())[i]
+
+    @ti.func
+    def _rel(self, v):
+        """A difference of positions (float64) in the working precision."""
+        return ti.cast(v, self.real)
 
     @ti.func
     def _body_of(self, i):
@@ -469,7 +491,7 @@ class Engine:
             if self.stop[None] == 0:
                 if ti.static(affine):
                     middle = centre[0] if wall < BOTTOM else centre[1]
-                    self.wall_vel[wall] = -rate * (self.wall_pos[wall] - middle)
+                    self.wall_vel[wall] = -rate * self._rel(self.wall_pos[wall] - middle)
                 elif self.wall_servo[wall] == 1:
                     self.wall_vel[wall] = self._servo_velocity(wall, dt)
                 self.wall_pos[wall] += dt * self.wall_vel[wall]
@@ -492,9 +514,9 @@ class Engine:
 
     @ti.func
     def _wall_length(self, wall):
-        length = self.wall_pos[TOP] - self.wall_pos[BOTTOM]
+        length = self._rel(self.wall_pos[TOP] - self.wall_pos[BOTTOM])
         if wall >= BOTTOM:
-            length = self.wall_pos[RIGHT] - self.wall_pos[LEFT]
+            length = self._rel(self.wall_pos[RIGHT] - self.wall_pos[LEFT])
         return length
 
     @ti.func
@@ -506,8 +528,8 @@ class Engine:
         """
         area = self._wall_length(wall) * self.params[8]
         error = self.wall_target[wall] - self.wall_force[wall] / area
-        width = self.wall_pos[RIGHT] - self.wall_pos[LEFT]
-        height = self.wall_pos[TOP] - self.wall_pos[BOTTOM]
+        width = self._rel(self.wall_pos[RIGHT] - self.wall_pos[LEFT])
+        height = self._rel(self.wall_pos[TOP] - self.wall_pos[BOTTOM])
         extent = height if wall >= BOTTOM else width
         vmax = self.params[10] * extent / ti.max(width, height)
         speed = vmax * self._sign(error)
@@ -531,7 +553,7 @@ class Engine:
 
     @ti.func
     def _orient_ellipse(self, b):
-        u = ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])])
+        u = self._rel(ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])]))
         self.shape_m[b] = ellipse.shape_matrix(u, self.axes[b][0], self.axes[b][1])
 
     @ti.kernel
@@ -548,14 +570,24 @@ class Engine:
 
     @ti.func
     def _surface_velocity(self, b, c):
-        """Velocity (m/s) of body b's material point at c."""
-        r = c - self.x[b]
+        """Velocity (m/s) of body b's material point at c (a `_pair_arms` point)."""
+        r = self._arm(c, self.x[b])
         return self.v[b] + self.w[b] * ti.Vector([-r[1], r[0]])
 
     @ti.func
+    def _arm(self, c, xb):
+        """Lever arm (working precision) of a `_pair_arms` / `_wall_arm` contact point c
+        about the body centre xb: c - xb, or c itself where c is that arm already."""
+        arm = ti.cast(c, self.real)
+        if ti.static(not self.local_arms):
+            arm = self._rel(c - xb)
+        return arm
+
+    @ti.func
     def _wall_gap(self, p, wall):
-        """Signed distance (m) from the wall to point p, positive inside the box."""
-        gap = 0.0
+        """Signed distance (m) from the wall to point p, positive inside the box, in the
+        working precision."""
+        gap = ti.cast(0.0, self.pos_real)
         if wall == LEFT:
             gap = p[0] - self.wall_pos[LEFT]
         elif wall == RIGHT:
@@ -564,53 +596,108 @@ class Engine:
             gap = p[1] - self.wall_pos[BOTTOM]
         else:
             gap = self.wall_pos[TOP] - p[1]
-        return gap
+        return self._rel(gap)
 
     @ti.func
     def _pair_contact(self, i, j):
-        """Overlap (m, <= 0: no contact), unit normal from i to j and contact point of
-        member disks (or ellipses) i and j. Ellipses flag a normal that did not converge
-        in `contact_fail`."""
+        """Overlap (m, <= 0: no contact), unit normal from i to j and contact point
+        (float64) of member disks (or ellipses) i and j. Ellipses flag a normal that did
+        not converge in `contact_fail`."""
         overlap = -1.0
         n = ti.Vector([1.0, 0.0])
-        c = ti.Vector([0.0, 0.0])
+        c = ti.Vector.zero(self.pos_real, 2)
         if ti.static(self.ellipses):
             ok = 1
             overlap, n, c, ok = ellipse.pair_contact(self.x[i], self.shape_m[i], self.x[j],
                                                      self.shape_m[j], self.ellipse_tol,
-                                                     ELLIPSE_ITERATIONS)
+                                                     ELLIPSE_ITERATIONS,
+                                                     self._rel(self.x[j] - self.x[i]))
             if ok == 0:
                 if ti.atomic_max(self.contact_fail[0], 1) == 0:
                     self.contact_fail[1] = i
                     self.contact_fail[2] = j
                 overlap = -1.0
         else:
-            pi = self._pos(i)
-            ri = self.radius[i]
-            d = self._pos(j) - pi
-            reach = ri + self.radius[j]
-            dist2 = d.norm_sqr()
-            if dist2 < reach * reach:
-                dist = ti.sqrt(dist2)
-                n = d / dist
-                overlap = reach - dist
-                c = pi + (ri - 0.5 * overlap) * n
+            d = ti.Vector([0.0, 0.0])
+            overlap, n, d = self._disk_overlap(i, j)
+            if overlap > 0:
+                c = self._pos(i) + (self.radius[i] - 0.5 * overlap) * n
         return overlap, n, c
 
     @ti.func
+    def _disk_overlap(self, i, j):
+        """Overlap (m, <= 0: no contact), unit normal from i to j and branch vector
+        (working precision) of member disks i and j."""
+        overlap = -1.0
+        n = ti.Vector([1.0, 0.0])
+        d = self._rel(self._pos(j) - self._pos(i))
+        reach = self.radius[i] + self.radius[j]
+        dist2 = d.norm_sqr()
+        if dist2 < reach * reach:
+            dist = ti.sqrt(dist2)
+            n = d / dist
+            overlap = reach - dist
+        return overlap, n, d
+
+    @ti.func
     def _wall_contact(self, i, wall: ti.template()):
-        """Overlap (m, <= 0: no contact) and contact point of member disk (or ellipse) i
-        with `wall`."""
+        """Overlap (m, <= 0: no contact) and contact point (float64) of member disk (or
+        ellipse) i with `wall`."""
         n = ti.Vector(_INWARD[wall])
         p = self._pos(i)
         overlap = 0.0
         c = p
         if ti.static(self.ellipses):
-            overlap, c = ellipse.wall_contact(p, self.shape_m[i], n, self._wall_gap(p, wall))
+            u, c = ellipse.wall_contact(p, self.shape_m[i], n, self._wall_gap(p, wall))
+            overlap = self._rel(u)
         else:
             overlap = self.radius[i] - self._wall_gap(p, wall)
             c = p - (self.radius[i] - 0.5 * overlap) * n
         return overlap, c
+
+    @ti.func
+    def _member_arm(self, i, b):
+        """Member disk i's centre from its body b's (working precision; 0 for disks)."""
+        arm = ti.Vector([0.0, 0.0])
+        if ti.static(self.clumped):
+            arm = self._rel(self.p[i] - self.x[b])
+        return arm
+
+    @ti.func
+    def _pair_arms(self, i, j, bj, oi):
+        """`_pair_contact` for the force loop: overlap, normal and the contact point as
+        seen from body i and from body j (bj), for `_arm`: the float64 point twice, or,
+        with `local_arms` (float32 disks and clumps), its lever arms about the two body
+        centres built from the float32 branch vector, no float64 arithmetic but that
+        vector's. oi: disk i's `_member_arm`."""
+        overlap = -1.0
+        n = ti.Vector([1.0, 0.0])
+        ai = ti.Vector.zero(self.arm_real, 2)
+        aj = ti.Vector.zero(self.arm_real, 2)
+        if ti.static(not self.local_arms):
+            overlap, n, ai = self._pair_contact(i, j)
+            aj = ai
+        else:
+            d = ti.Vector([0.0, 0.0])
+            overlap, n, d = self._disk_overlap(i, j)
+            if overlap > 0:
+                arm = (self.radius[i] - 0.5 * overlap) * n   # contact point from disk i's centre
+                ai = oi + arm
+                aj = arm - d + self._member_arm(j, bj)
+        return overlap, n, ai, aj
+
+    @ti.func
+    def _wall_arm(self, i, wall: ti.template(), oi):
+        """`_wall_contact` for the force loop: overlap and the contact point for `_arm`,
+        as in `_pair_arms`."""
+        overlap = -1.0
+        arm = ti.Vector.zero(self.arm_real, 2)
+        if ti.static(not self.local_arms):
+            overlap, arm = self._wall_contact(i, wall)
+        else:
+            overlap = self.radius[i] - self._wall_gap(self._pos(i), wall)
+            arm = oi - (self.radius[i] - 0.5 * overlap) * ti.Vector(_INWARD[wall])
+        return overlap, arm
 
     @ti.kernel
     def _forces(self, pl: ti.template(), friction: ti.template(), dt: float):
@@ -720,11 +807,15 @@ class Engine:
         disk_f, disk_t = ti.static(self._disk_force_field(), self._disk_torque_field())
         bi = self._body_of(i)
         xi = self.x[bi]
+        oi = ti.Vector([0.0, 0.0])
+        if ti.static(self.local_arms):
+            oi = self._member_arm(i, bi)
         fi = ti.Vector([0.0, 0.0])
         ti_ = 0.0
         for s in range(pl.start[i], pl.start[i] + pl.count[i]):
             j = pl.partner[s]
-            overlap, n, c = self._pair_contact(i, j)
+            bj = self._body_of(j)
+            overlap, n, ci, cj = self._pair_arms(i, j, bj, oi)
             force = ti.Vector([0.0, 0.0])
             torque_j = 0.0
             if overlap > 0:
@@ -732,17 +823,16 @@ class Engine:
                 if ti.static(self.with_scale):
                     scale = pl.scale[s]
                 fn = normal_force(kn * scale, overlap)
-                bj = self._body_of(j)
                 force = fn * n
                 if ti.static(friction):
                     t = tangent(n)
-                    slip = (self._surface_velocity(bj, c) - self._surface_velocity(bi, c)).dot(t)
+                    slip = (self._surface_velocity(bj, cj) - self._surface_velocity(bi, ci)).dot(t)
                     ft = tangential_force(pl.shear[s], kt * scale, slip, dt, fn, mu)
                     pl.shear[s] = ft
                     force += ft * t
                 fi -= force
-                ti_ -= cross2(c - xi, force)
-                torque_j = cross2(c - self.x[bj], force)
+                ti_ -= cross2(self._arm(ci, xi), force)
+                torque_j = cross2(self._arm(cj, self.x[bj]), force)
             elif ti.static(friction):
                 pl.shear[s] = 0.0
             pl.pair_load[s] = ti.Vector([force[0], force[1], torque_j])
@@ -751,7 +841,7 @@ class Engine:
             fns = ti.Vector([0.0, 0.0, 0.0, 0.0])
             ks = ti.Vector([0.0, 0.0, 0.0, 0.0])
             for wall in ti.static(range(4)):
-                overlap, c = self._wall_contact(i, wall)
+                overlap, c = self._wall_arm(i, wall, oi)
                 if overlap > 0:
                     n = ti.Vector(_INWARD[wall])
                     scale = 1.0
@@ -766,7 +856,7 @@ class Engine:
                         self.wall_shear[i, wall] = ft
                         force += ft * t
                     fi += force
-                    ti_ += cross2(c - xi, force)
+                    ti_ += cross2(self._arm(c, xi), force)
                     fns[wall] = fn
                     ks[wall] = wkn * scale
                 elif ti.static(friction):
@@ -809,9 +899,9 @@ class Engine:
     def _pair_overlap(self, i, j):
         u = 0.0
         if ti.static(self.ellipses):
-            u, _, _ = self._pair_contact(i, j)
+            u, _n, _c = self._pair_contact(i, j)
         else:
-            u = self.radius[i] + self.radius[j] - (self._pos(j) - self._pos(i)).norm()
+            u = self.radius[i] + self.radius[j] - self._rel(self._pos(j) - self._pos(i)).norm()
         return u
 
     @ti.kernel

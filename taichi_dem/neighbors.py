@@ -27,11 +27,13 @@ class PairList:
 
     with_scale: allocate a per-pair stiffness scale (clump stiffness update, Eq. 1).
     cells: (nx, ny) grid capacity; disks outside it are clipped to the border cells.
+    real: the type of the contact history; pos_real: the type of positions (default real).
     """
 
     def __init__(self, n, capacity, slots, real, cell_size, cells, with_scale, clumped,
-                 n_bodies=0, group_capacity=16, serial=(False, False)):
+                 n_bodies=0, group_capacity=16, serial=(False, False), pos_real=None):
         self.n, self.capacity, self.slots, self.real = n, capacity, slots, real
+        self.pos_real = pos_real or real
         self.serial_light, self.serial_heavy = serial   # run loops serially (see engine)
         self.n_bodies, self.group_capacity = n_bodies, group_capacity
         self.cell_size = cell_size
@@ -67,7 +69,7 @@ class PairList:
         self.cell_fill = ti.field(ti.i32, ncell)
         self.cell_of = ti.field(ti.i32, n)
         self.sorted_ids = ti.field(ti.i32, n)
-        self.reference = ti.Vector.field(2, real, n)     # positions at the last rebuild
+        self.reference = ti.Vector.field(2, self.pos_real, n)   # positions at the last rebuild
         # 1: a row or reverse list over capacity, 2: group capacity, 3: slots
         self.overflow = ti.field(ti.i32, ())
         self.most = ti.field(ti.i32, ())                  # largest partner count seen

@@ -44,7 +44,7 @@ def _geometry(xa: ti.types.ndarray(), ta: ti.types.ndarray(), axa: ti.types.ndar
         pb = ti.Vector([xb[k, 0], xb[k, 1]])
         s, n0 = ellipse.perram_wertheim(pb - pa, ma, mb, 1e-12)
         f, n, ok = ellipse.common_normal(pb - pa, ma, mb, n0, 1e-12, 40)
-        u, _, c, _ = ellipse.pair_contact(pa, ma, pb, mb, 1e-12, 40)
+        u, _, c, _ = ellipse.pair_contact(pa, ma, pb, mb, 1e-12, 40, pb - pa)
         out[k, 0], out[k, 1], out[k, 2], out[k, 3] = f, n[0], n[1], ok
         out[k, 4], out[k, 5], out[k, 6], out[k, 7] = s, u, c[0], c[1]
 

@@ -209,8 +209,8 @@ import json, sys
 import numpy as np
 from taichi_dem import Assembly, Engine, Material, Numerics, generate, measure, protocol
 precision, state = sys.argv[1], sys.argv[2]
-R = 1e-3
 f32 = lambda a: np.asarray(a, float).astype(np.float32).astype(float)
+R = f32(1e-3)   # the same disks in both precisions (1e-3 is 4.7e-8 off in float32)
 # head-on collision of two disks: contact duration (gap crossings interpolated), rebound
 v0 = 0.1
 a = Assembly.disks([[0.0, 0.0], [2 * R + 1e-5, 0.0]], [R, R], v=[[v0, 0], [-v0, 0]])
@@ -248,7 +248,13 @@ print(json.dumps(out))
 
 def test_float32_run_is_close_to_float64(tmp_path):
     """A two-disk collision and 300 steps of a kicked packing (walls fixed, no servo to
-    pull both back to the same stress), from the same float32-representable start."""
+    pull both back to the same stress), from the same float32-representable start.
+
+    Positions are float64 in both precisions (engine docstring), so float32 resolves a
+    branch vector (about 2 R long), not a position in the box: to eps 2 R (2.4e-10 m).
+    Before that (positions in float32, resolved to eps L = 4e-9 m in this box) the
+    collision lasted 3.2e-5 longer, rebounded 1.2e-4 faster and the kicked packing's
+    stresses were 2.7 Pa from float64's: each fails its bound below."""
     script = tmp_path / "run.py"
     script.write_text(FLOAT32_RUN)
     out = {}
@@ -260,17 +266,20 @@ def test_float32_run_is_close_to_float64(tmp_path):
     m_eff = 0.5 * 2650 * math.pi * R**2
     duration = math.pi * math.sqrt(m_eff / 1.5e7)
     a, b = out["float64"], out["float32"]
-    # leapfrog at dt = t_c / 111: measured 4e-5 from the closed form in both precisions,
-    # float32 4e-8 from float64 (gaps of 1e-9 m read on steps of 9e-8 m)
+    eps = float(np.finfo(np.float32).eps)
+    # leapfrog at dt = t_c / 111: measured 4e-5 from the closed form in both precisions;
+    # float32 9e-7 from float64 (the gap after the contact 1e-11 m apart, on steps of
+    # 9e-8 m), its rebound velocity 6.4e-6 off float64's (the overlap, 3.3e-6 m at most,
+    # read to eps 2 R: 7e-5 of it)
     assert a["duration"] == pytest.approx(duration, rel=2e-4)
     assert b["duration"] == pytest.approx(a["duration"], rel=1e-5)
     assert a["rebound"] == pytest.approx(1.0, abs=1e-4)
-    assert b["rebound"] == pytest.approx(1.0, abs=1e-3)   # measured 1.9e-4
-    # float32 resolves a position in the box to eps L (4e-9 m), 3e-4 of the mean overlap
-    # (1.3e-5 m): stresses and stored energy agree to that (measured 4.5e-5 of the mean
-    # stress, 1.5e-6 of the energy)
-    resolution = float(np.finfo(np.float32).eps) * a["length"] / a["mean_overlap"]
-    assert 1e-4 < resolution < 1e-3
+    assert b["rebound"] == pytest.approx(a["rebound"], abs=2e-5)
+    # branch vectors resolved to eps 2 R, 1.9e-5 of the mean overlap (1.3e-5 m): stresses
+    # and stored energy agree to that (measured 0.23 Pa, 2.3e-6 of the mean stress, and
+    # 2.1e-6 of the energy)
+    resolution = eps * 2 * R / a["mean_overlap"]
+    assert 1e-5 < resolution < 3e-5
     sa, sb = np.array(a["stress"]), np.array(b["stress"])
     assert np.abs(sb - sa).max() < resolution * np.trace(sa) / 2
     assert b["elastic"] == pytest.approx(a["elastic"], rel=resolution)
