@@ -659,16 +659,12 @@ def make_media(spec, folder, outdir, size=(1200, 600), hold=12, fps=12, log=prin
             st = dict(np.load(f))
             scene = dict(box=tuple(float(b) for b in st["box"]), **biaxial.drawing(st))
             oriented = phase != "compacted" and spec.shape != "disk"
-            if oriented:
-                scene["orientation"] = st["angle"]
-            else:
+            if not oriented:
+                del scene["orientation"]
                 scene["plain_color"] = (170, 170, 200)
             fmax = None
             if phase == "equilibrium":
-                a = table["a"].astype(int)
-                ca = st["x"][a]
-                scene["contacts"] = dict(centre_a=ca, centre_b=ca + np.stack([table["lx"], table["ly"]], 1),
-                                         fn=table["fn"])
+                scene["contacts"] = biaxial.force_chains(st["x"], table)
                 scene["chain_width"] = 0.2 * float(np.median(table["l"]))   # strongest: 0.2 l
                 fmax = float(np.max(table["fn"])) if len(table["fn"]) else None
             layout = FrameLayout(size, orientation_key=oriented, force_key=fmax is not None)

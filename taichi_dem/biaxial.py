@@ -17,7 +17,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from . import generate, measure, protocol
+from . import generate, measure, periodic, protocol
 from .assembly import Assembly
 from .clump_shape import make_clump, default_disks
 from .engine import Engine, LEFT, RIGHT, BOTTOM, TOP, WALL_NAMES
@@ -90,17 +90,42 @@ def body_state(e):
                  disk_body=measure.disk_bodies(e), box=np.array(measure.box(e)))
     if e.ellipses:   # the member "disks" are the bounding circles
         state["semi_axes"] = e.axes.to_numpy()
+    if e.periodic:   # a periodic cell's faces are `box`; its tilt (m)
+        state["cell_tilt"] = np.array(measure.tilt(e))
     return state
 
 
 def drawing(state):
     """Render keywords (`viz.render`) for the grains of a body state: their member disks,
-    or filled ellipses where the state has semi-axes."""
+    or filled ellipses where the state has semi-axes, and `orientation`, their major axes'
+    angles. In a periodic cell (`cell_tilt` in the state) the images of the grains that
+    cross a face are drawn too."""
+    box = tuple(float(b) for b in state["box"])
+    periodic_cell = "cell_tilt" in state
     if "semi_axes" in state:
-        axes = state["semi_axes"]
-        return dict(ellipses=dict(centre=state["x"], A=axes[:, 0], B=axes[:, 1],
-                                  angle=state["angle"]), ellipse_style="filled")
-    return dict(disk_xy=state["disk_xy"], disk_r=state["disk_r"], disk_grain=state["disk_body"])
+        axes, centre, angle = state["semi_axes"], state["x"], state["angle"]
+        if periodic_cell:
+            copies = periodic.image_copies(centre, axes[:, 0], box, float(state["cell_tilt"]))
+            k = copies[:, 0].astype(int)
+            centre, axes, angle = (np.concatenate([centre, copies[:, 1:]]),
+                                   np.concatenate([axes, axes[k]]), np.concatenate([angle, angle[k]]))
+        return dict(ellipses=dict(centre=centre, A=axes[:, 0], B=axes[:, 1], angle=angle),
+                    ellipse_style="filled", orientation=angle)
+    xy, r, grain = state["disk_xy"], state["disk_r"], state["disk_body"]
+    if periodic_cell:
+        copies = periodic.image_copies(xy, r, box, float(state["cell_tilt"]))
+        k = copies[:, 0].astype(int)
+        xy, r, grain = (np.concatenate([xy, copies[:, 1:]]), np.concatenate([r, r[k]]),
+                        np.concatenate([grain, grain[k]]))
+    return dict(disk_xy=xy, disk_r=r, disk_grain=grain, orientation=state["angle"])
+
+
+def force_chains(x, table):
+    """Force-chain keywords (`viz.render` contacts) of a contact table: lines from the
+    centre of grain a (positions x) along the branch vector (to b's nearest image)."""
+    ca = x[table["a"].astype(int)]
+    return dict(centre_a=ca, centre_b=ca + np.stack([table["lx"], table["ly"]], axis=1),
+                fn=table["fn"])
 
 
 def clump_templates(scene):
@@ -194,7 +219,8 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
         cycles.update(resume["meta"]["cycles"])
 
     def resumed_engine():
-        e = Engine(resume["assembly"], resume["meta"]["box0"], frictionless, scene.numerics)
+        e = Engine(resume["assembly"], resume["meta"]["box0"], frictionless, scene.numerics,
+                   boundary=p.boundary)
         e.set_state(resume["state"])
         return e
 
@@ -226,7 +252,8 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
             timings["generation_s"] = time.perf_counter() - t0
             t0 = time.perf_counter()
             disks = Engine(Assembly.disks(x, math.sqrt(g.a2) * radii, mat.density,
-                                          mat.thickness), box, frictionless, scene.numerics)
+                                          mat.thickness), box, frictionless, scene.numerics,
+                           boundary=p.boundary)
             start = None
         else:
             disks, box, start = resumed_engine(), resume["meta"]["box0"], resume["meta"]["start"]
@@ -244,7 +271,7 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
             x, box = disks.x.to_numpy().astype(float), measure.box(disks)
             if p.release_overlaps:
                 x, box = generate.dilate(x, box, generate.dilation_without_overlap(
-                    x, disks.radius.to_numpy().astype(float), box))
+                    x, disks.radius.to_numpy().astype(float), box, disks.periodic))
             if templates is None:   # exact ellipses of the disks' equivalent radii
                 a = math.sqrt(g.a2)
                 grains = Assembly.ellipses(x, angles, a * radii, radii / a, mat.density,
@@ -253,7 +280,7 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
                 size_class = np.searchsorted([f * g.radius * 1.0001 for f, _ in SIZE_MIX], radii)
                 grains = Assembly.clumps(x, angles, templates, size_class, mat.density,
                                          mat.thickness)
-            e = Engine(grains, box, frictionless, scene.numerics)
+            e = Engine(grains, box, frictionless, scene.numerics, boundary=p.boundary)
             del disks
         timings["replacement_s"] = time.perf_counter() - t0
         e.set_friction(mu=p.confinement_mu)
@@ -368,10 +395,8 @@ def _snapshot(path, e, table, title):
     from viz.render import render_frame
     from viz.compose import save_snapshot
     state = body_state(e)
-    x = state["x"]
-    contacts = dict(centre_a=x[table["a"]], centre_b=x[table["b"]], fn=table["fn"])
     img = render_frame(box=tuple(state["box"]), **drawing(state),
-                       orientation=state["angle"], contacts=contacts, size=(1600, 800),
+                       contacts=force_chains(state["x"], table), size=(1600, 800),
                        chain_width=0.2 * float(np.median(table["l"])) if len(table["l"]) else None)
     fmax = float(np.max(table["fn"])) if len(table["fn"]) else None
     save_snapshot(path, img, title=title, force_max=fmax, orientation_key=e.clumped or e.ellipses)
@@ -431,7 +456,8 @@ def run_biaxial(scene, out, progress=None, pictures=True, resume=False, checkpoi
         saved = None
     else:
         mat = scene.material
-        e = Engine(saved["assembly"], saved["meta"]["box0"], mat, scene.numerics)
+        e = Engine(saved["assembly"], saved["meta"]["box0"], mat, scene.numerics,
+                   boundary=scene.protocol.boundary)
         with np.load(out / "states" / "equilibrium_state.npz") as f:
             equilibrium = {k: f[k] for k in f.files}
         sample = Sample(scene=scene, engine=e, equilibrium=equilibrium,

@@ -33,6 +33,7 @@ _OPTIONS = {
     "inertial_number": ("protocol", "inertial_number", float),
     "equilibrium": ("protocol", "equilibrium", str),
     "affine_speed": ("protocol", "affine_speed", float),
+    "boundary": ("protocol", "boundary", str),
     "update_every": ("numerics", "update_every", int),
     "safety": ("numerics", "safety", float),
     "damping": ("numerics", "damping", float),

@@ -1,5 +1,5 @@
 """The DEM engine: rigid bodies (disks, clumps of member disks or exact ellipses) in a box
-of four walls.
+of four walls or in a periodic cell (`periodic.py`).
 
 Time integration is the central-difference (leapfrog) scheme of PFC: velocities live at
 half steps, `v += dt * (F + F_damp) / m; x += dt * v`, then contact forces at the new
@@ -8,7 +8,10 @@ freedom. A scene of disks compiles no clump code and allocates no clump fields
 (`ti.static` branches on `clumped`); a scene of ellipses compiles the contact geometry of
 `ellipse.py` in place of the disks' (`_pair_contact`, `_wall_contact`), each ellipse being
 one "member disk" whose radius is its bounding circle's, the broadphase radius; a
-frictionless phase compiles no shear history update (`friction` template argument).
+frictionless phase compiles no shear history update (`friction` template argument). A
+periodic cell compiles no wall contacts: its faces (`wall_pos`) carry the contacts' stress
+instead (`_cell_sums`), pairs meet at the nearest image (`_image_shift`) and bodies move
+with the faces' affine field (`_update_cell`).
 
 Precision. `numerics.precision` sets the type of everything but positions: velocities,
 forces, masses, contact history and the contact arithmetic. Positions (body centres and
@@ -31,7 +34,7 @@ from dataclasses import replace
 import numpy as np
 import taichi as ti
 
-from . import ellipse, runtime
+from . import ellipse, periodic, runtime
 from .contact_law import tangent, cross2, normal_force, tangential_force
 from .neighbors import PairList
 from .scene import Material, Numerics, SceneError, validate
@@ -58,6 +61,7 @@ WALL_BLOCKS = 256
 # tolerance (rad) by precision
 ELLIPSE_ITERATIONS = 40
 ELLIPSE_TOLERANCE = {"float64": 1e-12, "float32": 2e-6}
+BOUNDARIES = ("walls", "periodic")
 
 
 class InstabilityError(RuntimeError):
@@ -85,13 +89,18 @@ class Engine:
     """Bodies, member disks, walls and their contacts, advanced by `step`.
 
     box: (xmin, xmax, ymin, ymax) wall positions, m. Walls start fixed.
+    boundary: "walls" (the paper's box) or "periodic" (a cell whose faces are at `box`).
     pair_capacity: initial partners per disk in the pair list (grown on overflow).
     """
 
     def __init__(self, assembly, box, material=Material(), numerics=Numerics(),
-                 pair_capacity=12, allow_unstable_dt=False):
+                 pair_capacity=12, allow_unstable_dt=False, boundary="walls"):
         validate(material, "material.")
         validate(numerics, "numerics.")
+        if boundary not in BOUNDARIES:
+            raise SceneError(f"protocol.boundary={boundary!r} must be one of {list(BOUNDARIES)}")
+        self.boundary = boundary
+        self.periodic = boundary == "periodic"
         # the arch that runs ('cpu' for --arch gpu on a machine without one) sets the tuning
         self.arch = runtime.init(numerics.arch, numerics.precision, numerics.threads)
         self.real = real = runtime.real_type(numerics.precision)
@@ -173,13 +182,22 @@ class Engine:
         self.wall_blocks = 1 if cpu else WALL_BLOCKS
         self.block_fn = ti.Vector.field(4, real, self.wall_blocks)
         self.block_k = ti.Vector.field(4, real, self.wall_blocks)
-        if self.with_scale:
+        if self.periodic:
+            self.tilt = ti.field(pos, ())             # x offset of the images above, m
+            self.cell_rate = ti.Vector.field(3, real, ())   # L_xx, L_yy, L_xy of the cycle, 1/s
+            self.cell_strain = ti.field(real, ())     # |L| dt summed since the last rebuild
+            # each disk's owned pairs: sum f l (xx, xy, yx, yy; N m) and sum k_n (n_a l_a)^2
+            # (xx, yy; N m), summed in order by `_cell_sums`
+            self.cell_part = ti.Vector.field(6, real, nd)
+            self.block_cell = ti.Vector.field(6, real, self.wall_blocks)
+            self.cell_sum = ti.Vector.field(6, real, ())
+        if self.with_scale and not self.periodic:
             self.wall_scale = ti.field(real, (nd, 4))   # kN_disk / kN_wall (Eq. 1)
             self.wall_scale.fill(1.0)
             self.wall_group_sum = ti.field(real, (nb, 4))
             self.wall_group_max = ti.field(real, (nb, 4))
         # parameters read by kernels (0-D fields, so changing them compiles nothing)
-        self.params = ti.field(real, 14)
+        self.params = ti.field(real, 15)
         self.moved = ti.field(ti.i32, ())   # a disk needs a rebuild
         self.stop = ti.field(ti.i32, ())    # `_cycles` stopped for a rebuild
         self.done = ti.field(ti.i32, ())    # body updates `_cycles` did
@@ -189,6 +207,7 @@ class Engine:
         self.wall_pos.from_numpy(np.array(box, self.np_pos))
         self.servo_alpha, self.max_wall_speed, self.approach_factor = 0.5, 0.05, 1.0
         self.affine_rate = 0.0     # isotropic compaction strain rate of the affine field, 1/s
+        self.shear_rate = 0.0      # periodic cell: L_xy, 1/s
         self._affine_shrink = 0.0  # affine strain since the last rebuild
         rmax = float(assembly.disk_radius.max())
         self.skin = numerics.skin * float(assembly.disk_radius.min())
@@ -206,6 +225,9 @@ class Engine:
         self._grid_cells = (int(1.25 * (box[1] - box[0]) / cell) + 4,
                             int(1.25 * (box[3] - box[2]) / cell) + 4)
         self._cell_size = cell
+        if self.periodic:   # the grid of the cell's own coordinates, never more than this
+            self._grid_cells = periodic.grid_cells((box[1] - box[0], box[3] - box[2]), 0.0,
+                                                   cell, (10**9, 10**9))
         self.pairs = self._new_pairs(pair_capacity)
         self._pending = False   # pair forces not yet gathered into the bodies
         self.rebuild()
@@ -242,7 +264,7 @@ class Engine:
         m, n = self.material, self.numerics
         values = [m.kn, m.kt, m.mu, m.wall_kn, m.wall_kt, m.wall_mu, n.damping, self.dt_value,
                   m.thickness, self.servo_alpha, self.max_wall_speed, self.approach_factor,
-                  self.affine_rate, self._verlet_half()]
+                  self.affine_rate, self._verlet_half(), self.shear_rate]
         self.params.from_numpy(np.array(values, self.np_real))
 
     def _verlet_half(self):
@@ -283,6 +305,14 @@ class Engine:
         self.wall_servo[wall] = 1
         self.wall_target[wall] = stress
 
+    def set_cell_shear(self, rate):
+        """Shear a periodic cell at rate L_xy (1/s): the images above and below move
+        apart along x at rate * Ly (m/s), the grains with them."""
+        if not self.periodic:
+            raise SceneError("set_cell_shear needs protocol.boundary='periodic'")
+        self.shear_rate = float(rate)
+        self._write_params()
+
     def set_affine_compaction(self, rate):
         """Compact the whole box isotropically at strain rate `rate` (1/s, 0: off): body
         centres and walls drift with the affine field -rate (x - box centre) on top of
@@ -298,7 +328,7 @@ class Engine:
         return PairList(self.nd, capacity, slots, self.real, self._cell_size, self._grid_cells,
                         self.with_scale, self.clumped, self.nb, group_capacity,
                         serial=(self.serial_light, self.serial_heavy), with_normal=self.ellipses,
-                        pos_real=self.pos_real)
+                        pos_real=self.pos_real, periodic=self.periodic)
 
     # ------------------------------------------------------------- neighbours
     @ti.func
@@ -317,6 +347,10 @@ class Engine:
         if ti.static(self.clumped):
             b = self.body[i]
         return b
+
+    def _walls(self):
+        """Walls that grains touch: 4, or none in a periodic cell."""
+        return 0 if self.periodic else 4
 
     def _disk_force_field(self):
         """Per-disk force sums (N): the body forces themselves for a scene of disks."""
@@ -337,10 +371,21 @@ class Engine:
         self.finish_forces()    # pending pair forces live in the old list's slots
         origin = ti.Vector([self.wall_pos[LEFT] - self._cell_size,
                             self.wall_pos[BOTTOM] - self._cell_size])
+        cell, used = ti.Vector([0.0, 0.0, 0.0]), ti.Vector(list(self._grid_cells))
+        if self.periodic:
+            x0, x1, y0, y1 = (float(v) for v in self.wall_pos.to_numpy())
+            size, tilt = (x1 - x0, y1 - y0), float(self.tilt[None])
+            origin, cell = ti.Vector([x0, y0]), ti.Vector([size[0], size[1], tilt])
+            try:
+                used = ti.Vector(list(periodic.grid_cells(size, tilt, self._cell_size,
+                                                          self._grid_cells)))
+            except ValueError as err:
+                raise InstabilityError(f"unstable run at cycle {self.cycle}, cause: cell: {err}")
+            self.cell_strain[None] = 0.0
         pos, body = self._disk_pos_field(), self._body_field()
         while True:
             pl = self.pairs
-            pl.build(pos, self.radius, body, origin, self.skin)
+            pl.build(pos, self.radius, body, origin, self.skin, cell, used)
             if self.with_scale and not pl.overflow[None]:
                 pl.build_groups(self.body, self.body_start, self.body_count)
             if not pl.overflow[None]:
@@ -378,7 +423,7 @@ class Engine:
     def _launch(self, left):
         """One `_cycles` launch of at most `left` cycles; rebuilds if a disk needs it."""
         affine = self.affine_rate != 0
-        if affine:
+        if affine and not self.periodic:   # a cell's Verlet criterion follows its strain itself
             self._affine_shrink += self.affine_rate * self.dt_value
             if self._verlet_half() < 0.25 * self.skin:
                 self.rebuild()
@@ -459,6 +504,8 @@ class Engine:
         half = self.params[13]
         centre = 0.5 * ti.Vector([self.wall_pos[LEFT] + self.wall_pos[RIGHT],
                                   self.wall_pos[BOTTOM] + self.wall_pos[TOP]])
+        if ti.static(self.periodic):
+            self._update_cell(affine, dt, rate, centre)
         ti.loop_config(serialize=self.serial_light)
         for b in range(self.nb):
             if self.stop[None] == 0:
@@ -473,9 +520,13 @@ class Engine:
                         force[d] -= alpha * ti.abs(force[d]) * self._sign(self.v[b][d])
                     torque -= alpha * ti.abs(torque) * self._sign(self.w[b])
                 self.v[b] += dt * force / self.mass[b]
-                self.x[b] += dt * self.v[b]
-                if ti.static(affine):
-                    self.x[b] -= dt * rate * (self.x[b] - centre)
+                if ti.static(self.periodic):   # the fluctuation plus the faces' field, wrapped
+                    self.x[b] = self._wrap(self.x[b] + dt * (self.v[b] +
+                                                             self._affine_velocity(self.x[b])))
+                else:
+                    self.x[b] += dt * self.v[b]
+                    if ti.static(affine):
+                        self.x[b] -= dt * rate * (self.x[b] - centre)
                 self.w[b] += dt * torque / self.inertia[b]
                 self.angle[b] += dt * self.w[b]
                 if ti.static(self.clumped):
@@ -490,28 +541,116 @@ class Engine:
         ti.loop_config(serialize=True)
         for wall in range(4):
             if self.stop[None] == 0:
-                if ti.static(affine):
-                    middle = centre[0] if wall < BOTTOM else centre[1]
-                    self.wall_vel[wall] = -rate * self._rel(self.wall_pos[wall] - middle)
-                elif self.wall_servo[wall] == 1:
-                    self.wall_vel[wall] = self._servo_velocity(wall, dt)
+                if ti.static(not self.periodic):   # a cell's faces have their velocities
+                    self._set_wall_velocity(wall, affine, dt, rate, centre)
                 self.wall_pos[wall] += dt * self.wall_vel[wall]
-                if ti.static(affine):   # the candidates' references move with the field
-                    mid = centre[0] if wall < BOTTOM else centre[1]
+                if ti.static(affine and not self.periodic):   # the candidates' references
+                    mid = centre[0] if wall < BOTTOM else centre[1]   # move with the field
                     self.wall_ref[wall] -= dt * rate * (self.wall_ref[wall] - mid)
-                if ti.abs(self.wall_pos[wall] - self.wall_ref[wall]) > self.wall_margin:
-                    self.moved[None] = 1
+                if ti.static(not self.periodic):
+                    if ti.abs(self.wall_pos[wall] - self.wall_ref[wall]) > self.wall_margin:
+                        self.moved[None] = 1
+        if ti.static(self.periodic):
+            self._move_tilt(dt)
         if self.stop[None] == 0:
             self.done[None] += 1
             self.stop[None] = self.moved[None]
 
     @ti.func
-    def _check_moved(self, pl: ti.template(), i, affine: ti.template(), rate, centre, half):
-        """Flag a rebuild if disk i left its Verlet reference (moved with the affine field)."""
+    def _set_wall_velocity(self, wall, affine: ti.template(), dt, rate, centre):
+        """This cycle's velocity of a servo wall (or face), or its affine compaction's."""
         if ti.static(affine):
-            pl.reference[i] -= self.params[7] * rate * (pl.reference[i] - centre)
-        if (self._pos(i) - pl.reference[i]).norm_sqr() > half * half:
-            self.moved[None] = 1
+            middle = centre[0] if wall < BOTTOM else centre[1]
+            self.wall_vel[wall] = -rate * self._rel(self.wall_pos[wall] - middle)
+        elif self.wall_servo[wall] == 1:
+            self.wall_vel[wall] = self._servo_velocity(wall, dt)
+
+    @ti.func
+    def _update_cell(self, affine: ti.template(), dt, rate, centre):
+        """Periodic cell, before the bodies move: the faces' velocities of this cycle and
+        the velocity gradient L they make (`cell_rate`); the cell strain since the last
+        rebuild, which flags a rebuild once the affine motion may have taken half the
+        skin from a pair (`_check_moved`)."""
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            if self.stop[None] == 0:
+                for wall in ti.static(range(4)):
+                    self._set_wall_velocity(wall, affine, dt, rate, centre)
+                size = self._cell_lengths()
+                rate_xx = (self.wall_vel[RIGHT] - self.wall_vel[LEFT]) / size[0]
+                rate_yy = (self.wall_vel[TOP] - self.wall_vel[BOTTOM]) / size[1]
+                rate_xy = self.params[14]
+                self.cell_rate[None] = ti.Vector([rate_xx, rate_yy, rate_xy])
+                self.cell_strain[None] += dt * (ti.abs(rate_xx) + ti.abs(rate_yy) + ti.abs(rate_xy))
+                if self.cell_strain[None] * ti.static(self._reach) > 0.5 * ti.static(self.skin):
+                    self.moved[None] = 1
+
+    @ti.func
+    def _move_tilt(self, dt):
+        """The cell's tilt follows L (d tilt / dt = L_xx tilt + L_xy Ly), kept within
+        half a cell length (the same lattice of images)."""
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            if self.stop[None] == 0:
+                r = self.cell_rate[None]
+                size = self._cell_lengths()
+                self.tilt[None] += dt * (r[0] * self._rel(self.tilt[None]) + r[2] * size[1])
+                if self.tilt[None] > 0.5 * size[0]:
+                    self.tilt[None] -= size[0]
+                elif self.tilt[None] < -0.5 * size[0]:
+                    self.tilt[None] += size[0]
+
+    @ti.func
+    def _cell_lengths(self):
+        """Periodic cell: (Lx, Ly), m (float64)."""
+        return ti.Vector([self.wall_pos[RIGHT] - self.wall_pos[LEFT],
+                          self.wall_pos[TOP] - self.wall_pos[BOTTOM]])
+
+    @ti.func
+    def _affine_velocity(self, p):
+        """Periodic cell: the faces' affine velocity field at point p, m/s (working precision)."""
+        r = self.cell_rate[None]
+        dx = self._rel(p[0] - self.wall_pos[LEFT])
+        dy = self._rel(p[1] - self.wall_pos[BOTTOM])
+        return ti.Vector([self.wall_vel[LEFT] + r[0] * dx + r[2] * dy,
+                          self.wall_vel[BOTTOM] + r[1] * dy])
+
+    @ti.func
+    def _wrap(self, p):
+        origin = ti.Vector([self.wall_pos[LEFT], self.wall_pos[BOTTOM]])
+        return periodic.wrap(p, origin, self._cell_lengths(), self.tilt[None])
+
+    @ti.func
+    def _nearest(self, d):
+        """Periodic cell: separation d (float64) at its nearest image."""
+        return periodic.nearest_image(d, self._cell_lengths(), self.tilt[None])
+
+    @ti.func
+    def _image_shift(self, i, j):
+        """Whole cell vectors (float64, m) that bring member disk j nearest to disk i
+        (zero, compiled away, with walls)."""
+        shift = ti.Vector.zero(self.pos_real, 2)
+        if ti.static(self.periodic):
+            raw = self._pos(j) - self._pos(i)
+            shift = self._nearest(raw) - raw
+        return shift
+
+    @ti.func
+    def _check_moved(self, pl: ti.template(), i, affine: ti.template(), rate, centre, half):
+        """Flag a rebuild if disk i left its Verlet reference (moved with the affine field;
+        in a periodic cell the reference is convected by the cell and compared at the
+        nearest image, and the cell's strain takes its share of the skin)."""
+        if ti.static(self.periodic):
+            ref = pl.reference[i]
+            pl.reference[i] = ref + self.params[7] * self._affine_velocity(ref)
+            limit = half - 0.5 * self.cell_strain[None] * ti.static(self._reach)
+            if self._nearest(self._pos(i) - pl.reference[i]).norm_sqr() > limit * limit:
+                self.moved[None] = 1
+        else:
+            if ti.static(affine):
+                pl.reference[i] -= self.params[7] * rate * (pl.reference[i] - centre)
+            if (self._pos(i) - pl.reference[i]).norm_sqr() > half * half:
+                self.moved[None] = 1
 
     @ti.func
     def _wall_length(self, wall):
@@ -570,9 +709,10 @@ class Engine:
             self._place_disk(i)
 
     @ti.func
-    def _surface_velocity(self, b, c):
-        """Velocity (m/s) of body b's material point at c (a `_pair_arms` point)."""
-        r = self._arm(c, self.x[b])
+    def _surface_velocity(self, b, c, xb):
+        """Velocity (m/s) of body b (centre, or its image's, at xb) at its material point c
+        (a `_pair_arms` point), less the affine field at its centre (periodic cell)."""
+        r = self._arm(c, xb)
         return self.v[b] + self.w[b] * ti.Vector([-r[1], r[0]])
 
     @ti.func
@@ -600,21 +740,23 @@ class Engine:
         return self._rel(gap)
 
     @ti.func
-    def _pair_contact(self, i, j, start):
+    def _pair_contact(self, i, j, start, shift):
         """Overlap (m, <= 0: no contact), unit normal from i to j and contact point
-        (float64) of member disks (or ellipses) i and j. Ellipses: `start`, the pair's
-        normal of the last step ((0, 0): none), starts the iteration; a normal that did
-        not converge is flagged in `contact_fail`."""
+        (float64) of member disks (or ellipses) i and j, j moved by `shift` (its nearest
+        image in a periodic cell, `_image_shift`). Ellipses: `start`, the pair's normal
+        of the last step ((0, 0): none), starts the iteration; a normal that did not
+        converge is flagged in `contact_fail`."""
         overlap = -1.0
         n = ti.Vector([1.0, 0.0])
         c = ti.Vector.zero(self.pos_real, 2)
         if ti.static(self.ellipses):
             ok = 1
-            overlap, n, c, ok = ellipse.pair_contact(self.x[i], self.shape_m[i], self.x[j],
+            xj = self.x[j] + shift
+            overlap, n, c, ok = ellipse.pair_contact(self.x[i], self.shape_m[i], xj,
                                                      self.shape_m[j],
                                                      self.radius[i] + self.radius[j],
                                                      self.ellipse_tol, ELLIPSE_ITERATIONS, start,
-                                                     self._rel(self.x[j] - self.x[i]))
+                                                     self._rel(xj - self.x[i]))
             if ok == 0:
                 if ti.atomic_max(self.contact_fail[0], 1) == 0:
                     self.contact_fail[1] = i
@@ -622,7 +764,7 @@ class Engine:
                 overlap = -1.0
         else:
             d = ti.Vector([0.0, 0.0])
-            overlap, n, d = self._disk_overlap(i, j)
+            overlap, n, d = self._disk_overlap(i, j, shift)
             if overlap > 0:
                 c = self._pos(i) + (self.radius[i] - 0.5 * overlap) * n
         return overlap, n, c
@@ -636,12 +778,12 @@ class Engine:
         return start
 
     @ti.func
-    def _disk_overlap(self, i, j):
+    def _disk_overlap(self, i, j, shift):
         """Overlap (m, <= 0: no contact), unit normal from i to j and branch vector
-        (working precision) of member disks i and j."""
+        (working precision) of member disks i and j (moved by `shift`)."""
         overlap = -1.0
         n = ti.Vector([1.0, 0.0])
-        d = self._rel(self._pos(j) - self._pos(i))
+        d = self._rel(self._pos(j) + shift - self._pos(i))
         reach = self.radius[i] + self.radius[j]
         dist2 = d.norm_sqr()
         if dist2 < reach * reach:
@@ -675,7 +817,7 @@ class Engine:
         return arm
 
     @ti.func
-    def _pair_arms(self, i, j, bj, oi, start):
+    def _pair_arms(self, i, j, bj, oi, start, shift):
         """`_pair_contact` for the force loop: overlap, normal and the contact point as
         seen from body i and from body j (bj), for `_arm`: the float64 point twice, or,
         with `local_arms` (float32 disks and clumps), its lever arms about the two body
@@ -686,11 +828,11 @@ class Engine:
         ai = ti.Vector.zero(self.arm_real, 2)
         aj = ti.Vector.zero(self.arm_real, 2)
         if ti.static(not self.local_arms):
-            overlap, n, ai = self._pair_contact(i, j, start)
+            overlap, n, ai = self._pair_contact(i, j, start, shift)
             aj = ai
         else:
             d = ti.Vector([0.0, 0.0])
-            overlap, n, d = self._disk_overlap(i, j)
+            overlap, n, d = self._disk_overlap(i, j, shift)
             if overlap > 0:
                 arm = (self.radius[i] - 0.5 * overlap) * n   # contact point from disk i's centre
                 ai = oi + arm
@@ -731,7 +873,39 @@ class Engine:
         for i in range(self.nd):
             if self.stop[None] == 0:
                 self._disk_forces(pl, friction, dt, i, kn, kt, mu, wkn, wkt, wmu)
-        self._wall_sums()
+        if ti.static(self.periodic):
+            self._cell_sums()
+        else:
+            self._wall_sums()
+
+    @ti.func
+    def _cell_sums(self):
+        """Periodic cell: the disks' `cell_part`s summed in a fixed order (as
+        `_wall_sums`), then the faces' forces (the contact stress times the face area)
+        and stiffnesses for the servo (module `periodic`). Nothing once `stop` is set."""
+        nblk = ti.static(self.wall_blocks)
+        per = (self.nd + nblk - 1) // nblk
+        ti.loop_config(serialize=nblk == 1)
+        for blk in range(nblk):
+            if self.stop[None] == 0:
+                total = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+                for i in range(blk * per, ti.min((blk + 1) * per, self.nd)):
+                    total += self.cell_part[i]
+                self.block_cell[blk] = total
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            if self.stop[None] == 0:
+                total = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+                for blk in range(nblk):
+                    total += self.block_cell[blk]
+                self.cell_sum[None] = total
+                size = self._rel(self._cell_lengths())
+                fx, fy = total[0] / size[0], total[3] / size[1]
+                kx, ky = 2.0 * total[4] / size[0] ** 2, 2.0 * total[5] / size[1] ** 2
+                self.wall_force[LEFT], self.wall_force[RIGHT] = fx, fx
+                self.wall_force[BOTTOM], self.wall_force[TOP] = fy, fy
+                self.wall_stiffness[LEFT], self.wall_stiffness[RIGHT] = kx, kx
+                self.wall_stiffness[BOTTOM], self.wall_stiffness[TOP] = ky, ky
 
     @ti.func
     def _wall_sums(self):
@@ -791,7 +965,7 @@ class Engine:
         ti.loop_config(serialize=self.serial_light)
         for i in range(self.nd):
             near = 0
-            for wall in ti.static(range(4)):
+            for wall in ti.static(range(4 if not self.periodic else 0)):   # a cell: none
                 if self._wall_gap(pl.reference[i], wall) < \
                         self.radius[i] + 0.5 * self.skin + self.wall_margin:
                     near = 1
@@ -823,10 +997,13 @@ class Engine:
             oi = self._member_arm(i, bi)
         fi = ti.Vector([0.0, 0.0])
         ti_ = 0.0
+        part = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])   # periodic cell: `cell_part`
         for s in range(pl.start[i], pl.start[i] + pl.count[i]):
             j = pl.partner[s]
             bj = self._body_of(j)
-            overlap, n, ci, cj = self._pair_arms(i, j, bj, oi, self._last_normal(pl, s))
+            shift = self._image_shift(i, j)
+            xj = self.x[bj] + shift
+            overlap, n, ci, cj = self._pair_arms(i, j, bj, oi, self._last_normal(pl, s), shift)
             if ti.static(self.ellipses):
                 pl.normal[s] = n if overlap > 0 else ti.Vector([0.0, 0.0])
             force = ti.Vector([0.0, 0.0])
@@ -839,16 +1016,36 @@ class Engine:
                 force = fn * n
                 if ti.static(friction):
                     t = tangent(n)
-                    slip = (self._surface_velocity(bj, cj) - self._surface_velocity(bi, ci)).dot(t)
+                    dv = self._surface_velocity(bj, cj, xj) - self._surface_velocity(bi, ci, xi)
+                    if ti.static(self.periodic):   # the affine field's part: L l
+                        dv += self._affine_difference(self._rel(xj - xi))
+                    slip = dv.dot(t)
                     ft = tangential_force(pl.shear[s], kt * scale, slip, dt, fn, mu)
                     pl.shear[s] = ft
                     force += ft * t
                 fi -= force
                 ti_ -= cross2(self._arm(ci, xi), force)
-                torque_j = cross2(self._arm(cj, self.x[bj]), force)
+                torque_j = cross2(self._arm(cj, xj), force)
+                if ti.static(self.periodic):
+                    part += self._stress_part(force, n, self._rel(xj - xi), kn * scale)
             elif ti.static(friction):
                 pl.shear[s] = 0.0
             pl.pair_load[s] = ti.Vector([force[0], force[1], torque_j])
+        if ti.static(self.periodic):
+            self.cell_part[i] = part
+        else:
+            fw, tw = self._disk_wall_forces(friction, dt, i, bi, xi, oi, wkn, wkt, wmu)
+            fi += fw
+            ti_ += tw
+        disk_f[i] = fi
+        disk_t[i] = ti_
+
+    @ti.func
+    def _disk_wall_forces(self, friction: ti.template(), dt, i, bi, xi, oi, wkn, wkt, wmu):
+        """Disk i's wall contacts: their force (N) and torque (N m) on its body, and its
+        candidate slot's wall loads."""
+        fi = ti.Vector([0.0, 0.0])
+        ti_ = 0.0
         slot = self.cand_slot[i]
         if slot >= 0:   # only candidates can touch a wall (`_find_wall_candidates`)
             fns = ti.Vector([0.0, 0.0, 0.0, 0.0])
@@ -864,7 +1061,7 @@ class Engine:
                     force = fn * n
                     if ti.static(friction):
                         t = tangent(n)
-                        slip = self._surface_velocity(bi, c).dot(t)
+                        slip = self._surface_velocity(bi, c, xi).dot(t)
                         ft = tangential_force(self.wall_shear[i, wall], wkt * scale, slip, dt, fn, wmu)
                         self.wall_shear[i, wall] = ft
                         force += ft * t
@@ -876,8 +1073,20 @@ class Engine:
                     self.wall_shear[i, wall] = 0.0
             self.cand_fn[slot] = fns
             self.cand_k[slot] = ks
-        disk_f[i] = fi
-        disk_t[i] = ti_
+        return fi, ti_
+
+    @ti.func
+    def _affine_difference(self, l):
+        """Periodic cell: the affine field's velocity difference L l over branch l, m/s."""
+        r = self.cell_rate[None]
+        return ti.Vector([r[0] * l[0] + r[2] * l[1], r[1] * l[1]])
+
+    @ti.func
+    def _stress_part(self, force, n, l, k):
+        """A pair's share of the cell sums: force (on j) times branch l (xx, xy, yx, yy,
+        N m) and its normal stiffness k (N/m) times (n_a l_a)^2 (xx, yy)."""
+        return ti.Vector([force[0] * l[0], force[0] * l[1], force[1] * l[0], force[1] * l[1],
+                          k * (n[0] * l[0]) ** 2, k * (n[1] * l[1]) ** 2])
 
     @ti.func
     def _body_load(self, pl: ti.template(), b):
@@ -911,10 +1120,12 @@ class Engine:
     @ti.func
     def _pair_overlap(self, i, j):
         u = 0.0
+        shift = self._image_shift(i, j)
         if ti.static(self.ellipses):
-            u, _, _ = self._pair_contact(i, j, ti.Vector([0.0, 0.0]))
+            u, _, _ = self._pair_contact(i, j, ti.Vector([0.0, 0.0]), shift)
         else:
-            u = self.radius[i] + self.radius[j] - self._rel(self._pos(j) - self._pos(i)).norm()
+            u = self.radius[i] + self.radius[j] - \
+                self._rel(self._pos(j) + shift - self._pos(i)).norm()
         return u
 
     @ti.kernel
@@ -937,7 +1148,7 @@ class Engine:
                 for k in range(pl.group_capacity):
                     pl.group_sum[b * pl.group_capacity + k] = 0.0
                     pl.group_max[b * pl.group_capacity + k] = 0.0
-                for wall in ti.static(range(4)):
+                for wall in ti.static(range(self._walls())):
                     self.wall_group_sum[b, wall] = 0.0
                     self.wall_group_max[b, wall] = 0.0
                 for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
@@ -947,7 +1158,7 @@ class Engine:
                             g = pl.group[s]
                             pl.group_sum[g] += u
                             pl.group_max[g] = ti.max(pl.group_max[g], u)
-                    for wall in ti.static(range(4)):
+                    for wall in ti.static(range(self._walls())):
                         u = self.radius[i] - self._wall_gap(self.p[i], wall)
                         if u > 0:
                             self.wall_group_sum[b, wall] += u
@@ -959,7 +1170,7 @@ class Engine:
                     if self._pair_overlap(i, pl.partner[s]) > 0:
                         g = pl.group[s]
                         pl.scale[s] = pl.group_max[g] / pl.group_sum[g]
-                for wall in ti.static(range(4)):
+                for wall in ti.static(range(self._walls())):
                     if self.radius[i] > self._wall_gap(self.p[i], wall):
                         b = self.body[i]
                         self.wall_scale[i, wall] = self.wall_group_max[b, wall] / self.wall_group_sum[b, wall]
@@ -1039,8 +1250,10 @@ class Engine:
     def get_state(self):
         """A NumPy copy of everything that evolves: bodies, walls, contact history, clock."""
         state = {name: getattr(self, name).to_numpy() for name in self._STATE_FIELDS}
-        if self.with_scale:
+        if self.with_scale and not self.periodic:
             state["wall_scale"] = self.wall_scale.to_numpy()
+        if self.periodic:   # tilt (m) and shear rate L_xy (1/s)
+            state["cell"] = np.array([self.tilt[None], self.shear_rate])
         count, partner, shear, scale, group, normal = self.pairs.state()
         state.update(pair_count=count, pair_partner=partner, pair_shear=shear,
                      pair_reference=self.pairs.reference.to_numpy())
@@ -1062,8 +1275,10 @@ class Engine:
             raise ValueError("state was taken from an engine with other bodies or disks")
         for name in self._STATE_FIELDS:
             getattr(self, name).from_numpy(state[name])
-        if self.with_scale and "wall_scale" in state:
+        if self.with_scale and not self.periodic and "wall_scale" in state:
             self.wall_scale.from_numpy(state["wall_scale"])
+        if self.periodic:
+            self.tilt[None], self.shear_rate = (float(v) for v in state["cell"])
         if self.clumped:
             self._place_disks()
         if self.ellipses:

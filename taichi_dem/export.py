@@ -21,7 +21,6 @@ def _wrap_half(angle):
 def grain_contacts(e):
     """The grain contact table of engine `e` as a dict of arrays (columns of COLUMNS)."""
     pc = measure.pair_contacts(e)
-    x = e.x.to_numpy().astype(float)
     alpha = e.angle.to_numpy().astype(float)
     if len(pc["a"]) == 0:
         return {k: np.zeros(0) for k in COLUMNS}
@@ -39,7 +38,7 @@ def grain_contacts(e):
     overlap = np.zeros(m)
     np.maximum.at(overlap, group, pc["overlap"])
     a, b = pairs[:, 0], pairs[:, 1]
-    branch = x[b] - x[a]
+    branch = measure.branch_vectors(e, a, b)
     theta = np.arctan2(normal[:, 1], normal[:, 0]) % (2 * np.pi)
     tangent = np.stack([-normal[:, 1], normal[:, 0]], axis=1)
     return dict(a=a, b=b, cx=point[:, 0], cy=point[:, 1], nx=normal[:, 0], ny=normal[:, 1],

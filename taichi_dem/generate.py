@@ -71,18 +71,31 @@ def _centre(box):
     return np.array([0.5 * (box[0] + box[1]), 0.5 * (box[2] + box[3])])
 
 
-def dilation_without_overlap(x, radii, box):
+def dilation_without_overlap(x, radii, box, periodic=False):
     """Smallest factor s >= 1 such that the centres `x` (n, 2) and the walls `box`
     (xmin, xmax, ymin, ymax), scaled by s about the box centre, leave no two disks and no
-    disk and wall overlapping (pairs found with a KD-tree within 2 max(radii))."""
+    disk and wall overlapping (pairs found with a KD-tree within 2 max(radii)).
+    periodic: `box` is a periodic cell (an untilted one): pairs across its faces count,
+    there are no walls."""
     from scipy.spatial import cKDTree
     x, radii = np.asarray(x, float), np.asarray(radii, float)
     centre = _centre(box)
-    pairs = cKDTree(x).query_pairs(2 * radii.max(), output_type="ndarray")
+    size = np.array([box[1] - box[0], box[3] - box[2]])
+    if periodic:
+        inside = np.mod(x - [box[0], box[2]], size)
+        tree = cKDTree(np.minimum(inside, np.nextafter(size, 0)), boxsize=size)
+    else:
+        tree = cKDTree(x)
+    pairs = tree.query_pairs(2 * radii.max(), output_type="ndarray")
     s = 1.0
     if len(pairs):
-        d = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1)
+        d = x[pairs[:, 0]] - x[pairs[:, 1]]
+        if periodic:
+            d -= np.round(d / size) * size
+        d = np.linalg.norm(d, axis=1)
         s = max(s, float(np.max((radii[pairs[:, 0]] + radii[pairs[:, 1]]) / d)))
+    if periodic:
+        return s
     # scaled, the gap of a disk to the wall of its side is s (half - |x - centre|) - r
     half = np.array([0.5 * (box[1] - box[0]), 0.5 * (box[3] - box[2])])
     room = half[None, :] - np.abs(x - centre)

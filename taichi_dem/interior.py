@@ -14,10 +14,14 @@ inset by `margin` on every side (default: one largest grain length, 2 a 1.2 R), 
 - coordination: mean number of contacts of the grains whose centres lie in the region;
 - contact density N/V (contacts per m^3): grain contacts whose contact point lies in the
   region, over the region's volume (area times thickness).
+
+A periodic cell has no wall layer: its interior is the whole cell (margin 0, every grain
+and contact inside, arms at the nearest image), the same values as the whole-cell ones.
 """
 import numpy as np
 
 from . import measure
+from .periodic import nearest_image_np
 
 
 def region(box, margin):
@@ -34,6 +38,8 @@ def default_margin(scene, box):
     """One largest grain length, 2 a 1.2 R (m), at most a quarter of the shorter box side
     (small samples)."""
     g = scene.grains
+    if scene.protocol.boundary == "periodic":
+        return 0.0
     shorter = min(box[1] - box[0], box[3] - box[2])
     return min(2.0 * np.sqrt(g.a2) * 1.2 * g.radius, 0.25 * shorter)
 
@@ -70,14 +76,14 @@ def describe(e, table, margin):
     member_xy = measure.disk_positions(e)
     member_r = e.radius.to_numpy().astype(float)
     member_body = measure.disk_bodies(e)
-    share = _disk_share_inside(member_xy, member_r, rect)
+    share = np.ones(len(member_r)) if e.periodic else _disk_share_inside(member_xy, member_r, rect)
     disk_area = np.pi * member_r**2
     grain_share = (np.bincount(member_body, disk_area * share, e.nb)
                    / np.bincount(member_body, disk_area, e.nb))
     solid = float(np.sum(grain_share * e.assembly.area))
     porosity = 1.0 - solid * e.material.thickness / volume
 
-    centre_in = _inside(x, rect)
+    centre_in = np.ones(e.nb, bool) if e.periodic else _inside(x, rect)
     a, b = table["a"].astype(int), table["b"].astype(int)
     n = np.stack([table["nx"], table["ny"]], axis=1)
     t = np.stack([-n[:, 1], n[:, 0]], axis=1)
@@ -86,11 +92,15 @@ def describe(e, table, margin):
     sigma = np.zeros((2, 2))
     for grain, force in ((b, f), (a, -f)):
         keep = centre_in[grain]
-        sigma -= np.einsum("ci,cj->ij", force[keep], c[keep] - x[grain[keep]])
+        arm = c[keep] - x[grain[keep]]
+        if e.periodic:
+            x0, x1, y0, y1 = measure.box(e)
+            arm = nearest_image_np(arm, (x1 - x0, y1 - y0), measure.tilt(e))
+        sigma -= np.einsum("ci,cj->ij", force[keep], arm)
     sigma /= volume
     contacts_of = np.bincount(a, minlength=e.nb) + np.bincount(b, minlength=e.nb)
     n_inside = int(centre_in.sum())
-    n_contacts = int(_inside(c, rect).sum())
+    n_contacts = len(c) if e.periodic else int(_inside(c, rect).sum())
     return dict(region=list(rect), margin=margin, volume=volume, n_grains=n_inside,
                 n_contacts=n_contacts, density=n_contacts / volume, porosity=porosity,
                 coordination=float(contacts_of[centre_in].mean()) if n_inside else float("nan"),

@@ -3,12 +3,14 @@
 Stress is compression positive: sigma_ij = (1/V) sum f_i l_j over contacts, f the force
 on body b from body a and l the branch vector from a's centre to b's (REFERENCE
 section 5); wall contacts enter with the branch from the contact point to the body's
-centre, so that the full sum equals the boundary stress at equilibrium.
+centre, so that the full sum equals the boundary stress at equilibrium. In a periodic
+cell branch vectors join nearest images and there are no wall contacts.
 """
 import numpy as np
 import taichi as ti
 
 from .engine import LEFT, RIGHT, BOTTOM, TOP
+from .periodic import nearest_image_np
 
 
 @ti.kernel
@@ -19,7 +21,8 @@ def _gather_pairs(e: ti.template(), pl: ti.template(), overlap: ti.types.ndarray
     for i in range(e.nd):
         for k in range(pl.count[i]):
             slot = pl.start[i] + k
-            u, n, c = e._pair_contact(i, pl.partner[slot], e._last_normal(pl, slot))
+            j = pl.partner[slot]
+            u, n, c = e._pair_contact(i, j, e._last_normal(pl, slot), e._image_shift(i, j))
             overlap[i, k] = u
             if u > 0:
                 s = 1.0
@@ -83,9 +86,11 @@ _WALL_NORMAL = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 
 
 def wall_contacts(e):
-    """Member disk-wall contacts: i, wall, b, c, n (into the box), fn, ft, overlap, scale."""
+    """Member disk-wall contacts: i, wall, b, c, n (into the box), fn, ft, overlap, scale
+    (none in a periodic cell)."""
     overlap, point, scale = np.zeros((e.nd, 4)), np.zeros((e.nd, 4, 2)), np.ones((e.nd, 4))
-    _gather_walls(e, overlap, point, scale)
+    if not e.periodic:
+        _gather_walls(e, overlap, point, scale)
     i, wall = np.nonzero(overlap > 0)
     n = _WALL_NORMAL[wall]
     u = overlap[i, wall]
@@ -101,6 +106,22 @@ def contact_force_vectors(contacts):
     n = contacts["n"]
     t = np.stack([-n[:, 1], n[:, 0]], axis=1)
     return contacts["fn"][:, None] * n + contacts["ft"][:, None] * t
+
+
+def tilt(e):
+    """The periodic cell's tilt (m; 0 for a box of walls)."""
+    return float(e.tilt[None]) if e.periodic else 0.0
+
+
+def branch_vectors(e, a, b):
+    """Branch vectors (m) from the centres of bodies a to those of b (index arrays), at
+    the nearest image in a periodic cell."""
+    x = e.x.to_numpy().astype(float)
+    d = x[b] - x[a]
+    if e.periodic:
+        x0, x1, y0, y1 = box(e)
+        d = nearest_image_np(d, (x1 - x0, y1 - y0), tilt(e))
+    return d
 
 
 def box(e):
@@ -130,8 +151,8 @@ def contact_stress(e, include_walls=True):
     x = e.x.to_numpy().astype(float)
     pc = pair_contacts(e)
     f = contact_force_vectors(pc)
-    sigma = np.einsum("ci,cj->ij", f, x[pc["b"]] - x[pc["a"]])
-    if include_walls:
+    sigma = np.einsum("ci,cj->ij", f, branch_vectors(e, pc["a"], pc["b"]))
+    if include_walls and not e.periodic:
         wc = wall_contacts(e)
         sigma += np.einsum("ci,cj->ij", contact_force_vectors(wc), x[wc["b"]] - wc["c"])
     return sigma / volume(e)

@@ -7,7 +7,9 @@ of threads.
 
 The grid is built at each rebuild by counting disks per cell, a prefix sum and an
 atomic scatter of disk ids. Cells are `2 r_max + skin` wide, so a 3x3 cell search finds
-every pair closer than `r_i + r_j + skin`. Pairs are stored on the lower index (`j > i`),
+every pair closer than `r_i + r_j + skin`. In a periodic cell (`periodic.py`) the grid
+divides the cell's own coordinates, wraps around, and pairs are judged at the partner's
+nearest image. Pairs are stored on the lower index (`j > i`),
 sorted by `j`. The list is built in rows of a fixed capacity per disk, then committed
 compactly: row i's pairs sit at slots `start[i] .. start[i] + count[i] - 1` of the pair
 arrays, rows one after another, so the force loop streams them (20,000 disks, 2
@@ -19,6 +21,8 @@ of each pair are carried from the old list to the new one at every rebuild.
 import numpy as np
 import taichi as ti
 
+from . import periodic
+
 
 @ti.data_oriented
 class PairList:
@@ -29,12 +33,14 @@ class PairList:
     with_normal: allocate a per-pair contact normal (ellipses: the last step's normal,
     (0, 0) while not in contact, starts the next step's Newton iteration).
     cells: (nx, ny) grid capacity; disks outside it are clipped to the border cells.
+    periodic: the grid of a periodic cell (`build`'s `cell` and `used`).
     real: the type of the contact history; pos_real: the type of positions (default real).
     """
 
     def __init__(self, n, capacity, slots, real, cell_size, cells, with_scale, clumped,
                  n_bodies=0, group_capacity=16, serial=(False, False), with_normal=False,
-                 pos_real=None):
+                 pos_real=None, periodic=False):
+        self.periodic = periodic
         self.n, self.capacity, self.slots, self.real = n, capacity, slots, real
         self.pos_real = pos_real or real
         self.serial_light, self.serial_heavy = serial   # run loops serially (see engine)
@@ -90,16 +96,33 @@ class PairList:
                 self.scale[s] = 1.0
 
     @ti.func
-    def _cell(self, p, origin):
+    def _cell(self, p, origin, cell, used):
+        """Grid cell (cx, cy) of point p: of the box grid from `origin` (clipped), or of
+        the periodic cell `cell` = (Lx, Ly, tilt) divided into `used` cells."""
         nx, ny = ti.static(self.cells)
-        cx = ti.min(ti.max(int(ti.floor((p[0] - origin[0]) / self.cell_size)), 0), nx - 1)
-        cy = ti.min(ti.max(int(ti.floor((p[1] - origin[1]) / self.cell_size)), 0), ny - 1)
+        cx, cy = 0, 0
+        if ti.static(self.periodic):
+            sx, sy = periodic.fractional(p, origin, ti.Vector([cell[0], cell[1]]), cell[2])
+            cx = ti.min(int((sx - ti.floor(sx)) * used[0]), used[0] - 1)
+            cy = ti.min(int((sy - ti.floor(sy)) * used[1]), used[1] - 1)
+        else:
+            cx = ti.min(ti.max(int(ti.floor((p[0] - origin[0]) / self.cell_size)), 0), nx - 1)
+            cy = ti.min(ti.max(int(ti.floor((p[1] - origin[1]) / self.cell_size)), 0), ny - 1)
         return cx, cy
+
+    @ti.func
+    def _separation(self, d, cell):
+        """Separation d of two disks, at the nearest image in a periodic cell."""
+        if ti.static(self.periodic):
+            d = periodic.nearest_image(d, ti.Vector([cell[0], cell[1]]), cell[2])
+        return d
 
     @ti.kernel
     def build(self, pos: ti.template(), radius: ti.template(), body: ti.template(),
-              origin: ti.types.vector(2, float), skin: float):
-        """Bin disks, find pairs closer than r_i + r_j + skin, carry history. No commit."""
+              origin: ti.types.vector(2, float), skin: float, cell: ti.types.vector(3, float),
+              used: ti.types.vector(2, ti.i32)):
+        """Bin disks, find pairs closer than r_i + r_j + skin, carry history. No commit.
+        cell, used: the periodic cell (Lx, Ly, tilt) and its grid (`_cell`; unused with walls)."""
         nx, ny = ti.static(self.cells)
         ti.loop_config(serialize=self.serial_light)
         for c in range(nx * ny):
@@ -107,7 +130,7 @@ class PairList:
             self.cell_fill[c] = 0
         ti.loop_config(serialize=self.serial_light)
         for i in range(self.n):
-            cx, cy = self._cell(pos[i], origin)
+            cx, cy = self._cell(pos[i], origin, cell, used)
             c = cx * ny + cy
             self.cell_of[i] = c
             self.new_rev_count[i] = 0
@@ -126,11 +149,13 @@ class PairList:
         self.overflow[None] = 0
         ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.n):
-            cx, cy = self._cell(pos[i], origin)
+            cx, cy = self._cell(pos[i], origin, cell, used)
             m = 0
             for dx in ti.static(range(-1, 2)):
                 for dy in ti.static(range(-1, 2)):
                     gx, gy = cx + dx, cy + dy
+                    if ti.static(self.periodic):
+                        gx, gy = (gx + used[0]) % used[0], (gy + used[1]) % used[1]
                     if 0 <= gx < nx and 0 <= gy < ny:
                         c = gx * ny + gy
                         for s in range(self.cell_start[c], self.cell_start[c] + self.cell_count[c]):
@@ -139,7 +164,8 @@ class PairList:
                             if ti.static(self.clumped):
                                 other_body = body[j] != body[i]
                             reach = radius[i] + radius[j] + skin
-                            if j > i and other_body and (pos[j] - pos[i]).norm_sqr() < reach * reach:
+                            d = self._separation(pos[j] - pos[i], cell)
+                            if j > i and other_body and d.norm_sqr() < reach * reach:
                                 if m < self.capacity:
                                     self.new_partner[i, m] = j
                                 else:

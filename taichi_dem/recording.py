@@ -160,13 +160,14 @@ class PhaseRecorder:
         box = measure.box(engine)
         xy = measure.disk_positions(engine)
         table = export.grain_contacts(engine)
-        a, b, fn = table["a"].astype(np.int64), table["b"].astype(np.int64), table["fn"]
+        fn = table["fn"]
         st = self.static
-        grains = biaxial.drawing(dict(st, x=x, angle=angle, disk_xy=xy))
-        scene = dict(box=tuple(box), **grains, contacts=dict(centre_a=x[a], centre_b=x[b], fn=fn),
+        cell = dict(cell_tilt=measure.tilt(engine)) if engine.periodic else {}
+        grains = biaxial.drawing(dict(st, x=x, angle=angle, disk_xy=xy, box=box, **cell))
+        if not st["oriented"]:
+            del grains["orientation"]
+        scene = dict(box=tuple(box), **grains, contacts=biaxial.force_chains(x, table),
                      chain_width=0.2 * float(np.median(table["l"])) if len(fn) else None)
-        if st["oriented"]:
-            scene["orientation"] = angle
         img = rec.renderer.frame(**scene)
         if test:
             curve = dict(x=rec.curve_x, q=rec.series["q"], ev=rec.series["volumetric_strain"])

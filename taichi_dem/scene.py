@@ -114,6 +114,9 @@ class Numerics:
 class Protocol:
     """Sample preparation and biaxial test (REFERENCE section 3)."""
     aspect: float = _spec(2.0, 0.1, 10.0, doc="box width / height")
+    boundary: str = _spec("walls", kind=str, choices=("walls", "periodic"),
+                          doc="'walls': the paper's box of four walls; 'periodic': a periodic "
+                              "cell, no walls (its faces servo-held or strained as the walls)")
     initial_solid_fraction: float = _spec(0.35, 0.01, 0.7, doc="solid fraction of the random cloud")
     confinement: float = _spec(1e5, 0, 1e9, open_lo=True, doc="confining stress, Pa")
     confinement_mu: float = _spec(0.0, 0, 100, doc="grain friction while the clumps are confined (paper: 0)")
