@@ -186,6 +186,7 @@ class Engine:
             self.tilt = ti.field(pos, ())             # x offset of the images above, m
             self.cell_rate = ti.Vector.field(3, real, ())   # L_xx, L_yy, L_xy of the cycle, 1/s
             self.cell_strain = ti.field(real, ())     # |L| dt summed since the last rebuild
+            self.cell_next = ti.field(pos, 5)         # x0, y0, Lx, Ly, tilt after this cycle
             # each disk's owned pairs: sum f l (xx, xy, yx, yy; N m) and sum k_n (n_a l_a)^2
             # (xx, yy; N m), summed in order by `_cell_sums`
             self.cell_part = ti.Vector.field(6, real, nd)
@@ -551,7 +552,7 @@ class Engine:
                     if ti.abs(self.wall_pos[wall] - self.wall_ref[wall]) > self.wall_margin:
                         self.moved[None] = 1
         if ti.static(self.periodic):
-            self._move_tilt(dt)
+            self._move_tilt()
         if self.stop[None] == 0:
             self.done[None] += 1
             self.stop[None] = self.moved[None]
@@ -584,21 +585,27 @@ class Engine:
                 self.cell_strain[None] += dt * (ti.abs(rate_xx) + ti.abs(rate_yy) + ti.abs(rate_xy))
                 if self.cell_strain[None] * ti.static(self._reach) > 0.5 * ti.static(self.skin):
                     self.moved[None] = 1
+                # the cell at the end of the cycle, where the bodies are wrapped: the
+                # faces move at their velocities, the tilt at L_xx tilt + L_xy Ly, kept
+                # within half a cell length (the same lattice of images)
+                self.cell_next[0] = self.wall_pos[LEFT] + dt * self.wall_vel[LEFT]
+                self.cell_next[1] = self.wall_pos[BOTTOM] + dt * self.wall_vel[BOTTOM]
+                self.cell_next[2] = size[0] + dt * (self.wall_vel[RIGHT] - self.wall_vel[LEFT])
+                self.cell_next[3] = size[1] + dt * (self.wall_vel[TOP] - self.wall_vel[BOTTOM])
+                tilt = self.tilt[None] + dt * (rate_xx * self._rel(self.tilt[None]) + rate_xy * size[1])
+                if tilt > 0.5 * self.cell_next[2]:
+                    tilt -= self.cell_next[2]
+                elif tilt < -0.5 * self.cell_next[2]:
+                    tilt += self.cell_next[2]
+                self.cell_next[4] = tilt
 
     @ti.func
-    def _move_tilt(self, dt):
-        """The cell's tilt follows L (d tilt / dt = L_xx tilt + L_xy Ly), kept within
-        half a cell length (the same lattice of images)."""
+    def _move_tilt(self):
+        """The cell's tilt of the end of the cycle (`_update_cell`)."""
         ti.loop_config(serialize=True)
         for _ in range(1):
             if self.stop[None] == 0:
-                r = self.cell_rate[None]
-                size = self._cell_lengths()
-                self.tilt[None] += dt * (r[0] * self._rel(self.tilt[None]) + r[2] * size[1])
-                if self.tilt[None] > 0.5 * size[0]:
-                    self.tilt[None] -= size[0]
-                elif self.tilt[None] < -0.5 * size[0]:
-                    self.tilt[None] += size[0]
+                self.tilt[None] = self.cell_next[4]
 
     @ti.func
     def _cell_lengths(self):
@@ -617,8 +624,9 @@ class Engine:
 
     @ti.func
     def _wrap(self, p):
-        origin = ti.Vector([self.wall_pos[LEFT], self.wall_pos[BOTTOM]])
-        return periodic.wrap(p, origin, self._cell_lengths(), self.tilt[None])
+        """Point p of the end of the cycle moved into the cell of the end of the cycle."""
+        c = ti.static(self.cell_next)
+        return periodic.wrap(p, ti.Vector([c[0], c[1]]), ti.Vector([c[2], c[3]]), c[4])
 
     @ti.func
     def _nearest(self, d):
@@ -644,7 +652,10 @@ class Engine:
             ref = pl.reference[i]
             pl.reference[i] = ref + self.params[7] * self._affine_velocity(ref)
             limit = half - 0.5 * self.cell_strain[None] * ti.static(self._reach)
-            if self._nearest(self._pos(i) - pl.reference[i]).norm_sqr() > limit * limit:
+            c = ti.static(self.cell_next)
+            moved = periodic.nearest_image(self._pos(i) - pl.reference[i],
+                                           ti.Vector([c[2], c[3]]), c[4])
+            if moved.norm_sqr() > limit * limit:
                 self.moved[None] = 1
         else:
             if ti.static(affine):
