@@ -40,6 +40,8 @@ KNOBS = {
     "precision": ("numerics", "precision", str, "float64 or float32"),
     "arch": ("numerics", "arch", str, "Taichi arch of every sample (cpu, cuda, ...)"),
     "radius": ("grains", "radius", float, "equivalent radius R, m"),
+    "boundary": ("protocol", "boundary", str, "walls (the paper's box) or periodic (a cell "
+                 "without walls)"),
 }
 
 
