@@ -510,7 +510,8 @@ def run_biaxial(scene, out, progress=None, pictures=True, resume=False, checkpoi
 
     g, n = scene.grains, scene.numerics
     summary = dict(
-        a2=g.a2, case=g.case, shape=g.shape, n_grains=e.nb, n_disks=e.nd, seed=p.seed,
+        a2=g.a2, case=g.case, shape=g.shape, boundary=p.boundary, n_grains=e.nb, n_disks=e.nd,
+        seed=p.seed,
         porosity=described["porosity"], coordination=described["coordination"],
         n_contacts=described["n_contacts"], volume=described["volume"],
         interior=described["interior"],

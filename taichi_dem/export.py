@@ -77,7 +77,8 @@ def sample_description(e, table, scene):
                 radius=g.radius, stress=table_stress(table, v),
                 porosity=measure.porosity(e), coordination=2.0 * len(table["a"]) / e.nb,
                 clump_disks=int(e.nd // e.nb) if e.clumped else 1,
-                thickness=e.material.thickness,
+                thickness=e.material.thickness, boundary=e.boundary,
+                cell_tilt=measure.tilt(e),
                 interior=interior.describe(e, table, interior.default_margin(scene, measure.box(e))))
 
 

@@ -1,0 +1,84 @@
+"""The periodic cell against the box of walls: cost per cycle on the same packing.
+
+    python -m benchmarks.periodic_speed [SCENE ...] [--rounds 20] [--threads 2]
+
+SCENE: a disk count of a benchmark packing (2000, 20000; `packing.py`), ``clumps`` (the
+dense 2000 x 20 clump sample) or ``lattice`` (700 clumps of a2 = 3, 22,400 member disks).
+The same bodies run in a box of walls and in a periodic cell with the faces at the
+walls' places, every wall (or face) servo-held at 100 kPa so that every reduction of a
+protocol cycle runs (wall or cell sums, servo), Eq. 1 every cycle for clumps. Rounds
+alternate between the two, so a shared machine's drift hits both alike; the table gives
+M disk-steps/s (best and median round) and the median of the per-round ratios
+periodic / walls (speed; 1.0 = the same).
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+from benchmarks.bench_engine import default_phi
+from benchmarks.engine_peer import build_assembly, material
+
+
+def scene_assembly(name):
+    if name == "lattice":
+        from benchmarks.lattice_clumps import lattice_clumps
+        assembly, box = lattice_clumps()
+        return assembly, box, None, 0.3
+    spec = dict(scene="clumps", n=2000, dense=True) if name == "clumps" else \
+        dict(scene="disks", n=int(name), phi=default_phi(int(name)))
+    return build_assembly(spec)
+
+
+def race(name, rounds, threads, precision="float64"):
+    """Per-round seconds per cycle of each boundary on scene `name`."""
+    import taichi as ti
+    from taichi_dem.engine import Engine
+    from taichi_dem.scene import Numerics
+    assembly, box, dt, skin = scene_assembly(name)
+    update = 1 if assembly.clumped else 0
+    engines = {}
+    for boundary in ("walls", "periodic"):
+        numerics = Numerics(dt=dt, damping=0.7, precision=precision, threads=threads, skin=skin,
+                            update_every=update)
+        e = Engine(assembly, box, material(), numerics, boundary=boundary)
+        for wall in range(4):
+            e.set_wall_servo(wall, 1e5)
+        e.step(200)   # compiles
+        engines[boundary] = e
+    steps = max(50, 2_000_000 // assembly.n_disks)
+    times = {b: [] for b in engines}
+    for _ in range(rounds):
+        for boundary, e in engines.items():
+            ti.sync()
+            t0 = time.perf_counter()
+            e.step(steps)
+            ti.sync()
+            times[boundary].append((time.perf_counter() - t0) / steps)
+    return assembly.n_disks, steps, times
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("scenes", nargs="*", default=["2000", "20000", "lattice"])
+    ap.add_argument("--rounds", type=int, default=20)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--precision", default="float64", choices=("float64", "float32"))
+    a = ap.parse_args(argv)
+    print(f"{a.threads} threads, {a.precision}, servo 100 kPa on every wall / face, "
+          f"{a.rounds} interleaved rounds")
+    print("| scene | member disks | walls best / median (M disk-steps/s) | periodic best / "
+          "median | median of per-round ratios periodic / walls |")
+    print("|---|---|---|---|---|")
+    for name in a.scenes:
+        nd, steps, t = race(name, a.rounds, a.threads, a.precision)
+        w, p = t["walls"], t["periodic"]
+        ratio = statistics.median(tw / tp for tw, tp in zip(w, p))
+        print(f"| {name} | {nd:,} | {nd / min(w) / 1e6:.2f} / {nd / statistics.median(w) / 1e6:.2f} "
+              f"| {nd / min(p) / 1e6:.2f} / {nd / statistics.median(p) / 1e6:.2f} | {ratio:.3f} |",
+              flush=True)
+
+
+if __name__ == "__main__":
+    main()
