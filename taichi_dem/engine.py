@@ -1263,8 +1263,8 @@ class Engine:
         state = {name: getattr(self, name).to_numpy() for name in self._STATE_FIELDS}
         if self.with_scale and not self.periodic:
             state["wall_scale"] = self.wall_scale.to_numpy()
-        if self.periodic:   # tilt (m) and shear rate L_xy (1/s)
-            state["cell"] = np.array([self.tilt[None], self.shear_rate])
+        if self.periodic:   # tilt (m), shear rate L_xy (1/s), strain since the last rebuild
+            state["cell"] = np.array([self.tilt[None], self.shear_rate, self.cell_strain[None]])
         count, partner, shear, scale, group, normal = self.pairs.state()
         state.update(pair_count=count, pair_partner=partner, pair_shear=shear,
                      pair_reference=self.pairs.reference.to_numpy())
@@ -1289,7 +1289,7 @@ class Engine:
         if self.with_scale and not self.periodic and "wall_scale" in state:
             self.wall_scale.from_numpy(state["wall_scale"])
         if self.periodic:
-            self.tilt[None], self.shear_rate = (float(v) for v in state["cell"])
+            self.tilt[None], self.shear_rate, self.cell_strain[None] = (float(v) for v in state["cell"])
         if self.clumped:
             self._place_disks()
         if self.ellipses:

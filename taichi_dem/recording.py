@@ -166,7 +166,8 @@ class PhaseRecorder:
         grains = biaxial.drawing(dict(st, x=x, angle=angle, disk_xy=xy, box=box, **cell))
         if not st["oriented"]:
             del grains["orientation"]
-        scene = dict(box=tuple(box), **grains, contacts=biaxial.force_chains(x, table),
+        chains = biaxial.force_chains(x, table)
+        scene = dict(box=tuple(box), **grains, contacts=chains,
                      chain_width=0.2 * float(np.median(table["l"])) if len(fn) else None)
         img = rec.renderer.frame(**scene)
         if test:
@@ -183,11 +184,13 @@ class PhaseRecorder:
         rec.writer.append(rec.layout.compose(img, title=title, force_max=fmax, curve=curve,
                                              cursor=cursor))
         if rec.pvd is not None:
-            self._paraview(rec, engine, xy, angle, x[a], x[b], fn, table)
+            self._paraview(rec, engine, xy, angle, chains["centre_a"], chains["centre_b"], fn, table)
         rec.frames += 1
         rec.last_frame = cycles
 
     def _paraview(self, rec, engine, xy, angle, ca, cb, fn, table):
+        """ParaView files of a frame: the member disks, and the contacts as lines from
+        centre ca to (the nearest image of) centre cb."""
         from viz.vtkio import write_vtp_contacts, write_vtp_particles
         folder = self.folder / "paraview" / rec.key
         t = engine.cycle * engine.dt

@@ -73,24 +73,32 @@ def test_hexagonal_lattice_deforms_affinely_and_gives_the_kinematic_closed_form(
     assert nu12 == pytest.approx(nu, rel=1e-6)
 
 
-def _pair_engine(xa, xb, v, box, mu=0.4):
+def _pair_engine(shape, xa, xb, v, box, mu=0.4):
     mat = Material(mu=mu, wall_mu=0.0)
     x = np.array([xa, xb])
-    a = Assembly.disks(x, np.array([R, 1.2 * R]), mat.density, mat.thickness)
+    if shape == "ellipse":
+        a = Assembly.ellipses(x, np.array([0.3, 2.0]), np.array([1.2 * R, 1.5 * R]),
+                              np.array([0.8 * R, 0.9 * R]), mat.density, mat.thickness)
+    else:
+        a = Assembly.disks(x, np.array([R, 1.2 * R]), mat.density, mat.thickness)
     a.v[:] = v
+    a.w[:] = [300.0, -200.0]
     return Engine(a, box, mat, Numerics(damping=0.0), boundary="periodic")
 
 
-def test_a_contact_across_a_face_equals_the_same_contact_inside():
-    """Two disks pressed together across the right/left face and across the top/bottom
-    face of a tilted cell give, step by step with friction, the forces of the same pair
-    placed in the middle of the cell."""
+@pytest.mark.parametrize("shape", ["disk", "ellipse"])
+def test_a_contact_across_a_face_equals_the_same_contact_inside(shape):
+    """Two grains pressed together across the right/left face and across the top/bottom
+    face give, step by step with friction and spin, the forces and torques of the same
+    pair placed in the middle of the cell."""
     box = (0.0, 0.02, 0.0, 0.015)
-    d = np.array([2.1e-3, 0.4e-3])                 # overlapping: r_a + r_b = 2.2 mm
+    d = np.array([2.1e-3, 0.4e-3]) if shape == "disk" else np.array([1.5e-3, 0.3e-3])  # overlapping
     v = np.array([[0.01, -0.02], [-0.015, 0.005]])
-    inside = _pair_engine([0.008, 0.007], np.array([0.008, 0.007]) + d, v, box)
-    across_x = _pair_engine([0.0195, 0.007], np.array([0.0195, 0.007]) + d - [0.02, 0.0], v, box)
-    across_y = _pair_engine([0.008, 0.0148], np.array([0.008, 0.0148]) + d - [0.0, 0.015], v, box)
+    inside = _pair_engine(shape, [0.008, 0.007], np.array([0.008, 0.007]) + d, v, box)
+    across_x = _pair_engine(shape, [0.0195, 0.007], np.array([0.0195, 0.007]) + d - [0.02, 0.0],
+                            v, box)
+    across_y = _pair_engine(shape, [0.008, 0.0148], np.array([0.008, 0.0148]) + d - [0.0, 0.015],
+                            v, box)
     touching = 0
     for _ in range(60):
         for e in (inside, across_x, across_y):
@@ -190,6 +198,28 @@ def test_cell_shear_moves_the_grains_with_the_cell_without_drift():
     tilt = 0.6 * side - side
     assert measure.tilt(e) == pytest.approx(tilt, rel=1e-9)
     assert np.abs(drift).max() < 1e-9
+
+
+def test_a_checkpointed_cell_continues_bit_for_bit():
+    """get_state / set_state of a sheared, straining, servo-held cell: the restored
+    engine continues exactly as the original (tilt, face motion, contact history)."""
+    a, box, mat = _gas(solid_fraction=0.7, seed=7)
+    mat = Material(mu=0.5, wall_mu=0.0)
+    e = Engine(a, box, mat, Numerics(damping=0.7), boundary="periodic")
+    e.set_cell_shear(20.0)
+    e.set_wall_servo(LEFT, 1e5)
+    e.set_wall_servo(RIGHT, 1e5)
+    e.set_wall_velocity(TOP, -0.01)
+    e.step(700)
+    state = e.get_state()
+    e.step(500)
+    twin = Engine(a, box, mat, Numerics(damping=0.7), boundary="periodic")
+    twin.set_state(state)
+    twin.step(500)
+    assert measure.tilt(e) != 0.0
+    for name in ("x", "v", "angle", "w", "wall_pos", "f"):
+        assert np.array_equal(getattr(e, name).to_numpy(), getattr(twin, name).to_numpy()), name
+    assert measure.tilt(e) == measure.tilt(twin)
 
 
 def test_nearest_image_and_wrap_agree_with_brute_force():
