@@ -1045,18 +1045,15 @@ class Engine:
         if ti.static(self.periodic):
             self.cell_part[i] = part
         else:
-            fw, tw = self._disk_wall_forces(friction, dt, i, bi, xi, oi, wkn, wkt, wmu)
-            fi += fw
-            ti_ += tw
+            fi, ti_ = self._disk_wall_forces(friction, dt, i, bi, xi, oi, wkn, wkt, wmu, fi, ti_)
         disk_f[i] = fi
         disk_t[i] = ti_
 
     @ti.func
-    def _disk_wall_forces(self, friction: ti.template(), dt, i, bi, xi, oi, wkn, wkt, wmu):
-        """Disk i's wall contacts: their force (N) and torque (N m) on its body, and its
-        candidate slot's wall loads."""
-        fi = ti.Vector([0.0, 0.0])
-        ti_ = 0.0
+    def _disk_wall_forces(self, friction: ti.template(), dt, i, bi, xi, oi, wkn, wkt, wmu,
+                          fi, ti_):
+        """Disk i's wall contacts added, one by one, to its force (N) and torque (N m)
+        sums fi, ti_ (returned), and its candidate slot's wall loads."""
         slot = self.cand_slot[i]
         if slot >= 0:   # only candidates can touch a wall (`_find_wall_candidates`)
             fns = ti.Vector([0.0, 0.0, 0.0, 0.0])
