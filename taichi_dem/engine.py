@@ -186,12 +186,10 @@ class Engine:
             self.tilt = ti.field(pos, ())             # x offset of the images above, m
             self.cell_rate = ti.Vector.field(3, real, ())   # L_xx, L_yy, L_xy of the cycle, 1/s
             self.cell_strain = ti.field(real, ())     # |L| dt summed since the last rebuild
-            self.cell_next = ti.field(pos, 5)         # x0, y0, Lx, Ly, tilt after this cycle
-            # each disk's owned pairs: sum f l (xx, xy, yx, yy; N m) and sum k_n (n_a l_a)^2
+            # each disk's owned pairs: sum f_a l_a (xx, yy; N m) and sum k_n (n_a l_a)^2
             # (xx, yy; N m), summed in order by `_cell_sums`
-            self.cell_part = ti.Vector.field(6, real, nd)
-            self.block_cell = ti.Vector.field(6, real, self.wall_blocks)
-            self.cell_sum = ti.Vector.field(6, real, ())
+            self.cell_part = ti.Vector.field(4, real, nd)
+            self.block_cell = ti.Vector.field(4, real, self.wall_blocks)
         if self.with_scale and not self.periodic:
             self.wall_scale = ti.field(real, (nd, 4))   # kN_disk / kN_wall (Eq. 1)
             self.wall_scale.fill(1.0)
@@ -383,6 +381,7 @@ class Engine:
             except ValueError as err:
                 raise InstabilityError(f"unstable run at cycle {self.cycle}, cause: cell: {err}")
             self.cell_strain[None] = 0.0
+            self._wrap_bodies()
         pos, body = self._disk_pos_field(), self._body_field()
         while True:
             pl = self.pairs
@@ -521,9 +520,8 @@ class Engine:
                         force[d] -= alpha * ti.abs(force[d]) * self._sign(self.v[b][d])
                     torque -= alpha * ti.abs(torque) * self._sign(self.w[b])
                 self.v[b] += dt * force / self.mass[b]
-                if ti.static(self.periodic):   # the fluctuation plus the faces' field, wrapped
-                    self.x[b] = self._wrap(self.x[b] + dt * (self.v[b] +
-                                                             self._affine_velocity(self.x[b])))
+                if ti.static(self.periodic):   # the fluctuation plus the faces' field
+                    self.x[b] += dt * (self.v[b] + self._affine_velocity(self.x[b]))
                 else:
                     self.x[b] += dt * self.v[b]
                     if ti.static(affine):
@@ -552,7 +550,7 @@ class Engine:
                     if ti.abs(self.wall_pos[wall] - self.wall_ref[wall]) > self.wall_margin:
                         self.moved[None] = 1
         if ti.static(self.periodic):
-            self._move_tilt()
+            self._move_tilt(dt)
         if self.stop[None] == 0:
             self.done[None] += 1
             self.stop[None] = self.moved[None]
@@ -585,27 +583,21 @@ class Engine:
                 self.cell_strain[None] += dt * (ti.abs(rate_xx) + ti.abs(rate_yy) + ti.abs(rate_xy))
                 if self.cell_strain[None] * ti.static(self._reach) > 0.5 * ti.static(self.skin):
                     self.moved[None] = 1
-                # the cell at the end of the cycle, where the bodies are wrapped: the
-                # faces move at their velocities, the tilt at L_xx tilt + L_xy Ly, kept
-                # within half a cell length (the same lattice of images)
-                self.cell_next[0] = self.wall_pos[LEFT] + dt * self.wall_vel[LEFT]
-                self.cell_next[1] = self.wall_pos[BOTTOM] + dt * self.wall_vel[BOTTOM]
-                self.cell_next[2] = size[0] + dt * (self.wall_vel[RIGHT] - self.wall_vel[LEFT])
-                self.cell_next[3] = size[1] + dt * (self.wall_vel[TOP] - self.wall_vel[BOTTOM])
-                tilt = self.tilt[None] + dt * (rate_xx * self._rel(self.tilt[None]) + rate_xy * size[1])
-                if tilt > 0.5 * self.cell_next[2]:
-                    tilt -= self.cell_next[2]
-                elif tilt < -0.5 * self.cell_next[2]:
-                    tilt += self.cell_next[2]
-                self.cell_next[4] = tilt
 
     @ti.func
-    def _move_tilt(self):
-        """The cell's tilt of the end of the cycle (`_update_cell`)."""
+    def _move_tilt(self, dt):
+        """The cell's tilt follows L (d tilt / dt = L_xx tilt + L_xy Ly), kept within half
+        a cell length (the same lattice of images; the pairs' image numbers change, so the
+        pair list is rebuilt)."""
         ti.loop_config(serialize=True)
         for _ in range(1):
             if self.stop[None] == 0:
-                self.tilt[None] = self.cell_next[4]
+                r = self.cell_rate[None]
+                size = self._cell_lengths()
+                self.tilt[None] += dt * (r[0] * self._rel(self.tilt[None]) + r[2] * size[1])
+                if ti.abs(self.tilt[None]) > 0.5 * size[0]:
+                    self.tilt[None] -= size[0] if self.tilt[None] > 0 else -size[0]
+                    self.moved[None] = 1
 
     @ti.func
     def _cell_lengths(self):
@@ -622,40 +614,48 @@ class Engine:
         return ti.Vector([self.wall_vel[LEFT] + r[0] * dx + r[2] * dy,
                           self.wall_vel[BOTTOM] + r[1] * dy])
 
-    @ti.func
-    def _wrap(self, p):
-        """Point p of the end of the cycle moved into the cell of the end of the cycle."""
-        c = ti.static(self.cell_next)
-        return periodic.wrap(p, ti.Vector([c[0], c[1]]), ti.Vector([c[2], c[3]]), c[4])
+    @ti.kernel
+    def _wrap_bodies(self):
+        """Periodic cell: every body moved by whole cell vectors into the cell (at a
+        rebuild, which then finds each pair's nearest image), its members with it."""
+        origin = ti.Vector([self.wall_pos[LEFT], self.wall_pos[BOTTOM]])
+        for b in range(self.nb):
+            self.x[b] = periodic.wrap(self.x[b], origin, self._cell_lengths(), self.tilt[None])
+        if ti.static(self.clumped):
+            for i in range(self.nd):
+                self._place_disk(i)
 
     @ti.func
-    def _nearest(self, d):
-        """Periodic cell: separation d (float64) at its nearest image."""
-        return periodic.nearest_image(d, self._cell_lengths(), self.tilt[None])
-
-    @ti.func
-    def _image_shift(self, i, j):
-        """Whole cell vectors (float64, m) that bring member disk j nearest to disk i
-        (zero, compiled away, with walls)."""
+    def _image_shift(self, pl: ti.template(), s):
+        """The cell vectors (float64, m) that bring pair slot s's partner to its nearest
+        image (as found at the last rebuild; zero, compiled away, with walls)."""
         shift = ti.Vector.zero(self.pos_real, 2)
         if ti.static(self.periodic):
-            raw = self._pos(j) - self._pos(i)
-            shift = self._nearest(raw) - raw
+            code = ti.cast(pl.image[s], ti.i32)
+            shift = -periodic.lattice_vector(code // 3 - 1, code % 3 - 1, self._cell_lengths(),
+                                             self.tilt[None])
         return shift
+
+    @ti.kernel
+    def _find_images(self, pl: ti.template()):
+        """Periodic cell: each listed pair's nearest image now (after a state is loaded)."""
+        pos = ti.static(self._disk_pos_field())
+        for i in range(self.nd):
+            for s in range(pl.start[i], pl.start[i] + pl.count[i]):
+                kx, ky = periodic.image_numbers(pos[pl.partner[s]] - pos[i], self._cell_lengths(),
+                                                self.tilt[None])
+                pl.image[s] = ti.cast(3 * (kx + 1) + (ky + 1), ti.i8)
 
     @ti.func
     def _check_moved(self, pl: ti.template(), i, affine: ti.template(), rate, centre, half):
         """Flag a rebuild if disk i left its Verlet reference (moved with the affine field;
-        in a periodic cell the reference is convected by the cell and compared at the
-        nearest image, and the cell's strain takes its share of the skin)."""
+        in a periodic cell the reference is convected by the cell's field and the cell's
+        strain takes its share of the skin)."""
         if ti.static(self.periodic):
             ref = pl.reference[i]
             pl.reference[i] = ref + self.params[7] * self._affine_velocity(ref)
             limit = half - 0.5 * self.cell_strain[None] * ti.static(self._reach)
-            c = ti.static(self.cell_next)
-            moved = periodic.nearest_image(self._pos(i) - pl.reference[i],
-                                           ti.Vector([c[2], c[3]]), c[4])
-            if moved.norm_sqr() > limit * limit:
+            if (self._pos(i) - pl.reference[i]).norm_sqr() > limit * limit:
                 self.moved[None] = 1
         else:
             if ti.static(affine):
@@ -899,20 +899,19 @@ class Engine:
         ti.loop_config(serialize=nblk == 1)
         for blk in range(nblk):
             if self.stop[None] == 0:
-                total = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+                total = ti.Vector([0.0, 0.0, 0.0, 0.0])
                 for i in range(blk * per, ti.min((blk + 1) * per, self.nd)):
                     total += self.cell_part[i]
                 self.block_cell[blk] = total
         ti.loop_config(serialize=True)
         for _ in range(1):
             if self.stop[None] == 0:
-                total = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+                total = ti.Vector([0.0, 0.0, 0.0, 0.0])
                 for blk in range(nblk):
                     total += self.block_cell[blk]
-                self.cell_sum[None] = total
                 size = self._rel(self._cell_lengths())
-                fx, fy = total[0] / size[0], total[3] / size[1]
-                kx, ky = 2.0 * total[4] / size[0] ** 2, 2.0 * total[5] / size[1] ** 2
+                fx, fy = total[0] / size[0], total[1] / size[1]
+                kx, ky = 2.0 * total[2] / size[0] ** 2, 2.0 * total[3] / size[1] ** 2
                 self.wall_force[LEFT], self.wall_force[RIGHT] = fx, fx
                 self.wall_force[BOTTOM], self.wall_force[TOP] = fy, fy
                 self.wall_stiffness[LEFT], self.wall_stiffness[RIGHT] = kx, kx
@@ -1008,11 +1007,11 @@ class Engine:
             oi = self._member_arm(i, bi)
         fi = ti.Vector([0.0, 0.0])
         ti_ = 0.0
-        part = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])   # periodic cell: `cell_part`
+        part = ti.Vector([0.0, 0.0, 0.0, 0.0])   # periodic cell: `cell_part`
         for s in range(pl.start[i], pl.start[i] + pl.count[i]):
             j = pl.partner[s]
             bj = self._body_of(j)
-            shift = self._image_shift(i, j)
+            shift = self._image_shift(pl, s)
             xj = self.x[bj] + shift
             overlap, n, ci, cj = self._pair_arms(i, j, bj, oi, self._last_normal(pl, s), shift)
             if ti.static(self.ellipses):
@@ -1091,9 +1090,9 @@ class Engine:
 
     @ti.func
     def _stress_part(self, force, n, l, k):
-        """A pair's share of the cell sums: force (on j) times branch l (xx, xy, yx, yy,
-        N m) and its normal stiffness k (N/m) times (n_a l_a)^2 (xx, yy)."""
-        return ti.Vector([force[0] * l[0], force[0] * l[1], force[1] * l[0], force[1] * l[1],
+        """A pair's share of the cell sums: force (on j) times branch l (xx, yy; N m) and
+        its normal stiffness k (N/m) times (n_a l_a)^2 (xx, yy)."""
+        return ti.Vector([force[0] * l[0], force[1] * l[1],
                           k * (n[0] * l[0]) ** 2, k * (n[1] * l[1]) ** 2])
 
     @ti.func
@@ -1126,9 +1125,10 @@ class Engine:
         return load
 
     @ti.func
-    def _pair_overlap(self, i, j):
+    def _pair_overlap(self, pl: ti.template(), s, i, j):
+        """Overlap (m) of pair slot s, member disks (or ellipses) i and j."""
         u = 0.0
-        shift = self._image_shift(i, j)
+        shift = self._image_shift(pl, s)
         if ti.static(self.ellipses):
             u, _, _ = self._pair_contact(i, j, ti.Vector([0.0, 0.0]), shift)
         else:
@@ -1161,7 +1161,7 @@ class Engine:
                     self.wall_group_max[b, wall] = 0.0
                 for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
                     for s in range(pl.start[i], pl.start[i] + pl.count[i]):
-                        u = self._pair_overlap(i, pl.partner[s])
+                        u = self._pair_overlap(pl, s, i, pl.partner[s])
                         if u > 0:
                             g = pl.group[s]
                             pl.group_sum[g] += u
@@ -1175,7 +1175,7 @@ class Engine:
         for i in range(self.nd):
             if self.stop[None] == 0:
                 for s in range(pl.start[i], pl.start[i] + pl.count[i]):
-                    if self._pair_overlap(i, pl.partner[s]) > 0:
+                    if self._pair_overlap(pl, s, i, pl.partner[s]) > 0:
                         g = pl.group[s]
                         pl.scale[s] = pl.group_max[g] / pl.group_sum[g]
                 for wall in ti.static(range(self._walls())):
@@ -1199,7 +1199,7 @@ class Engine:
         for i in range(self.nd):
             for s in range(pl.start[i], pl.start[i] + pl.count[i]):
                 j = pl.partner[s]
-                u = self._pair_overlap(i, j)
+                u = self._pair_overlap(pl, s, i, j)
                 size = ti.min(self.size[self._body_of(i)], self.size[self._body_of(j)])
                 ti.atomic_max(self.health[1], u / size)
 
@@ -1300,6 +1300,8 @@ class Engine:
         self.pairs.load(state["pair_count"], state["pair_partner"], state["pair_shear"],
                         state.get("pair_scale"), state.get("pair_group"), state.get("pair_normal"))
         self.pairs.reference.from_numpy(state["pair_reference"])
+        if self.periodic:
+            self._find_images(self.pairs)
         self._find_wall_candidates(self.pairs)
         self.cycle, self.time = int(state["cycle"]), float(state["time"])
         self.servo_alpha, self.max_wall_speed, self.approach_factor = (float(v) for v in state["servo"])

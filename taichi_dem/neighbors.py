@@ -64,6 +64,9 @@ class PairList:
         if with_normal:
             self.normal = ti.Vector.field(2, real, slots)
             self.new_normal = ti.Vector.field(2, real, (n, capacity))
+        if periodic:   # the partner's image, 3 (kx + 1) + (ky + 1) (`_separation`)
+            self.image = ti.field(ti.i8, slots)
+            self.new_image = ti.field(ti.i32, (n, capacity))
         if with_scale:
             self.scale = ti.field(real, slots)   # kN_disk / kN_grain
             self.new_scale = ti.field(real, (n, capacity))
@@ -112,10 +115,16 @@ class PairList:
 
     @ti.func
     def _separation(self, d, cell):
-        """Separation d of two disks, at the nearest image in a periodic cell."""
+        """Separation d of two disks, at the nearest image in a periodic cell, and the
+        image's whole cell vectors (`periodic.image_numbers`; 0 with walls) packed into
+        one number, 3 (kx + 1) + (ky + 1)."""
+        code = 4
         if ti.static(self.periodic):
-            d = periodic.nearest_image(d, ti.Vector([cell[0], cell[1]]), cell[2])
-        return d
+            size = ti.Vector([cell[0], cell[1]])
+            kx, ky = periodic.image_numbers(d, size, cell[2])
+            d -= periodic.lattice_vector(kx, ky, size, cell[2])
+            code = 3 * (kx + 1) + (ky + 1)
+        return d, code
 
     @ti.kernel
     def build(self, pos: ti.template(), radius: ti.template(), body: ti.template(),
@@ -164,10 +173,12 @@ class PairList:
                             if ti.static(self.clumped):
                                 other_body = body[j] != body[i]
                             reach = radius[i] + radius[j] + skin
-                            d = self._separation(pos[j] - pos[i], cell)
+                            d, code = self._separation(pos[j] - pos[i], cell)
                             if j > i and other_body and d.norm_sqr() < reach * reach:
                                 if m < self.capacity:
                                     self.new_partner[i, m] = j
+                                    if ti.static(self.periodic):
+                                        self.new_image[i, m] = code
                                 else:
                                     self.overflow[None] = 1
                                 m += 1
@@ -175,7 +186,15 @@ class PairList:
             m = ti.min(m, self.capacity)
             self.new_count[i] = m
             # sorted by partner index: a deterministic order for the force sums
-            self._sort_row(self.new_partner, i, m)
+            if ti.static(self.periodic):   # each partner's image travels with it
+                for a in range(m):
+                    self.new_partner[i, a] = self.new_partner[i, a] * 16 + self.new_image[i, a]
+                self._sort_row(self.new_partner, i, m)
+                for a in range(m):
+                    self.new_image[i, a] = self.new_partner[i, a] % 16
+                    self.new_partner[i, a] = self.new_partner[i, a] // 16
+            else:
+                self._sort_row(self.new_partner, i, m)
             # carry shear history (and stiffness scale) of pairs already listed
             for a in range(m):
                 j = self.new_partner[i, a]
@@ -284,6 +303,8 @@ class PairList:
                     self.group[s] = self.new_group[i, a]
                 if ti.static(self.with_normal):
                     self.normal[s] = self.new_normal[i, a]
+                if ti.static(self.periodic):
+                    self.image[s] = ti.cast(self.new_image[i, a], ti.i8)
 
     def rows(self, values, fill=0):
         """A pair array (`partner`, `shear`, `scale`, `group` or `normal`) as NumPy rows

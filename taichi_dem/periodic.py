@@ -9,6 +9,10 @@ the opposite one; a contact across a face uses the nearest image of the partner.
 Kinematics (as YADE's periodic cell): body velocities are the fluctuation about the
 affine field u(x) = u_0 + L (x - x_0) of the faces' motion; each cycle the bodies move
 by dt (v + u(x)), the faces by dt u, and contact slips include L times the branch vector.
+Bodies are wrapped into the cell at each pair-list rebuild, and each pair stores the
+whole cell vectors to its partner's nearest image then (`image_numbers`): between
+rebuilds a body moves less than half the skin, so the image stays the nearest, and a
+contact's branch vector costs two multiply-adds (`lattice_vector`) instead of a search.
 The faces keep the walls' interface: a face is "servo" (a target stress on its axis) or
 moves at a set velocity, so the protocol drives a cell as it drives a box. The stress is
 the contacts' sigma = (1/V) sum f l (V = Lx Ly t), exact, no wall term; the servo sees it
@@ -21,14 +25,20 @@ import taichi as ti
 
 
 @ti.func
-def nearest_image(d, size, tilt):
-    """The image of separation d (m) nearest to 0 in a cell of sides size = (Lx, Ly)
-    tilted by `tilt` (m): whole rows of images first (each shifted by tilt), then columns."""
-    k = ti.floor(d[1] / size[1] + 0.5)
-    d[0] -= k * tilt
-    d[1] -= k * size[1]
-    d[0] -= ti.floor(d[0] / size[0] + 0.5) * size[0]
-    return d
+def image_numbers(d, size, tilt):
+    """The whole cell vectors (kx, ky) to take from separation d (m) for the image nearest
+    to 0, in a cell of sides size = (Lx, Ly) tilted by `tilt` (m): whole rows of images
+    first (each shifted by the tilt), then columns. The nearest image is
+    d - (kx Lx + ky tilt, ky Ly)."""
+    ky = ti.floor(d[1] / size[1] + 0.5)
+    kx = ti.floor((d[0] - ky * tilt) / size[0] + 0.5)
+    return ti.cast(kx, ti.i32), ti.cast(ky, ti.i32)
+
+
+@ti.func
+def lattice_vector(kx, ky, size, tilt):
+    """kx times the cell's first vector plus ky times its second, m."""
+    return ti.Vector([kx * size[0] + ky * tilt, ky * size[1]])
 
 
 @ti.func
@@ -51,7 +61,7 @@ def wrap(p, origin, size, tilt):
 
 
 def nearest_image_np(d, size, tilt=0.0):
-    """NumPy `nearest_image` of separations d (..., 2)."""
+    """Separations d (..., 2) at their nearest images (NumPy; `image_numbers`)."""
     d = np.array(d, float, copy=True)
     k = np.floor(d[..., 1] / size[1] + 0.5)
     d[..., 0] -= k * tilt
