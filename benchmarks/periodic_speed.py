@@ -45,10 +45,13 @@ def race(name, rounds, threads, precision="float64"):
         e = Engine(assembly, box, material(), numerics, boundary=boundary)
         for wall in range(4):
             e.set_wall_servo(wall, 1e5)
-        e.step(200)   # compiles
+        # compiles, and lets the packing (jammed against walls) settle into the cell:
+        # its face layer first closes the gaps the walls left, with rebuilds
+        e.step(max(2000, 40_000_000 // assembly.n_disks))
         engines[boundary] = e
     steps = max(50, 2_000_000 // assembly.n_disks)
     times = {b: [] for b in engines}
+    rebuilds = {b: e.rebuilds for b, e in engines.items()}
     for _ in range(rounds):
         for boundary, e in engines.items():
             ti.sync()
@@ -56,7 +59,8 @@ def race(name, rounds, threads, precision="float64"):
             e.step(steps)
             ti.sync()
             times[boundary].append((time.perf_counter() - t0) / steps)
-    return assembly.n_disks, steps, times
+    rebuilds = {b: e.rebuilds - rebuilds[b] for b, e in engines.items()}
+    return assembly.n_disks, steps * rounds, times, rebuilds
 
 
 def main(argv=None):
@@ -69,15 +73,15 @@ def main(argv=None):
     print(f"{a.threads} threads, {a.precision}, servo 100 kPa on every wall / face, "
           f"{a.rounds} interleaved rounds")
     print("| scene | member disks | walls best / median (M disk-steps/s) | periodic best / "
-          "median | median of per-round ratios periodic / walls |")
-    print("|---|---|---|---|---|")
+          "median | median of per-round ratios periodic / walls | rebuilds walls / periodic |")
+    print("|---|---|---|---|---|---|")
     for name in a.scenes:
-        nd, steps, t = race(name, a.rounds, a.threads, a.precision)
+        nd, steps, t, rebuilds = race(name, a.rounds, a.threads, a.precision)
         w, p = t["walls"], t["periodic"]
         ratio = statistics.median(tw / tp for tw, tp in zip(w, p))
         print(f"| {name} | {nd:,} | {nd / min(w) / 1e6:.2f} / {nd / statistics.median(w) / 1e6:.2f} "
-              f"| {nd / min(p) / 1e6:.2f} / {nd / statistics.median(p) / 1e6:.2f} | {ratio:.3f} |",
-              flush=True)
+              f"| {nd / min(p) / 1e6:.2f} / {nd / statistics.median(p) / 1e6:.2f} | {ratio:.3f} "
+              f"| {rebuilds['walls']} / {rebuilds['periodic']} in {steps} cycles |", flush=True)
 
 
 if __name__ == "__main__":

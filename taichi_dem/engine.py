@@ -185,7 +185,11 @@ class Engine:
         if self.periodic:
             self.tilt = ti.field(pos, ())             # x offset of the images above, m
             self.cell_rate = ti.Vector.field(3, real, ())   # L_xx, L_yy, L_xy of the cycle, 1/s
-            self.cell_strain = ti.field(real, ())     # |L| dt summed since the last rebuild
+            self.cell_field = ti.Vector.field(7, pos, ())   # its affine field (`_affine_field`)
+            # L dt summed since the last rebuild (xx, yy, xy), and the bound it sets on the
+            # affine change of a pair's separation per unit separation, |xx| + |yy| + |xy|
+            self.cell_strain_sum = ti.Vector.field(3, real, ())
+            self.cell_strain = ti.field(real, ())
             # each disk's owned pairs: sum f_a l_a (xx, yy; N m) and sum k_n (n_a l_a)^2
             # (xx, yy; N m), summed in order by `_cell_sums`
             self.cell_part = ti.Vector.field(4, real, nd)
@@ -381,6 +385,7 @@ class Engine:
             except ValueError as err:
                 raise InstabilityError(f"unstable run at cycle {self.cycle}, cause: cell: {err}")
             self.cell_strain[None] = 0.0
+            self.cell_strain_sum[None] = ti.Vector([0.0, 0.0, 0.0])
             self._wrap_bodies()
         pos, body = self._disk_pos_field(), self._body_field()
         while True:
@@ -504,8 +509,11 @@ class Engine:
         half = self.params[13]
         centre = 0.5 * ti.Vector([self.wall_pos[LEFT] + self.wall_pos[RIGHT],
                                   self.wall_pos[BOTTOM] + self.wall_pos[TOP]])
-        if ti.static(self.periodic):
+        field = ti.Vector.zero(self.pos_real, 7)
+        if ti.static(self.periodic):   # the cycle's affine field, and the skin it leaves
             self._update_cell(affine, dt, rate, centre)
+            field = self.cell_field[None]
+            half -= 0.5 * self.cell_strain[None] * ti.static(self._reach)
         ti.loop_config(serialize=self.serial_light)
         for b in range(self.nb):
             if self.stop[None] == 0:
@@ -521,7 +529,7 @@ class Engine:
                     torque -= alpha * ti.abs(torque) * self._sign(self.w[b])
                 self.v[b] += dt * force / self.mass[b]
                 if ti.static(self.periodic):   # the fluctuation plus the faces' field
-                    self.x[b] += dt * (self.v[b] + self._affine_velocity(self.x[b]))
+                    self.x[b] += dt * (self.v[b] + self._affine_velocity(self.x[b], field))
                 else:
                     self.x[b] += dt * self.v[b]
                     if ti.static(affine):
@@ -532,25 +540,22 @@ class Engine:
                     self.rot[b] = ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])])
                     for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
                         self._place_disk(i)
-                        self._check_moved(pl, i, affine, rate, centre, half)
+                        self._check_moved(pl, i, affine, rate, centre, half, field)
                 else:
                     if ti.static(self.ellipses):
                         self._orient_ellipse(b)
-                    self._check_moved(pl, b, affine, rate, centre, half)
-        ti.loop_config(serialize=True)
-        for wall in range(4):
-            if self.stop[None] == 0:
-                if ti.static(not self.periodic):   # a cell's faces have their velocities
+                    self._check_moved(pl, b, affine, rate, centre, half, field)
+        if ti.static(not self.periodic):   # a cell's faces moved in `_update_cell`
+            ti.loop_config(serialize=True)
+            for wall in range(4):
+                if self.stop[None] == 0:
                     self._set_wall_velocity(wall, affine, dt, rate, centre)
-                self.wall_pos[wall] += dt * self.wall_vel[wall]
-                if ti.static(affine and not self.periodic):   # the candidates' references
-                    mid = centre[0] if wall < BOTTOM else centre[1]   # move with the field
-                    self.wall_ref[wall] -= dt * rate * (self.wall_ref[wall] - mid)
-                if ti.static(not self.periodic):
+                    self.wall_pos[wall] += dt * self.wall_vel[wall]
+                    if ti.static(affine):   # the candidates' references move with the field
+                        mid = centre[0] if wall < BOTTOM else centre[1]
+                        self.wall_ref[wall] -= dt * rate * (self.wall_ref[wall] - mid)
                     if ti.abs(self.wall_pos[wall] - self.wall_ref[wall]) > self.wall_margin:
                         self.moved[None] = 1
-        if ti.static(self.periodic):
-            self._move_tilt(dt)
         if self.stop[None] == 0:
             self.done[None] += 1
             self.stop[None] = self.moved[None]
@@ -566,10 +571,14 @@ class Engine:
 
     @ti.func
     def _update_cell(self, affine: ti.template(), dt, rate, centre):
-        """Periodic cell, before the bodies move: the faces' velocities of this cycle and
-        the velocity gradient L they make (`cell_rate`); the cell strain since the last
-        rebuild, which flags a rebuild once the affine motion may have taken half the
-        skin from a pair (`_check_moved`)."""
+        """Periodic cell, one cycle of it before the bodies move: the faces' velocities
+        and the velocity gradient L they make (`cell_rate`); the affine field the bodies
+        and references move with (`cell_field`, of the cell at the start of the cycle);
+        the cell strain since the last rebuild (the sum of L dt: a servo's back and forth
+        cancels), which flags a rebuild once the affine motion may have taken half the
+        skin from a pair (`_check_moved`); then the faces move, and the tilt follows L
+        (d tilt / dt = L_xx tilt + L_xy Ly) within half a cell length (the same lattice
+        of images: the pairs' image numbers change, so a wrap flags a rebuild)."""
         ti.loop_config(serialize=True)
         for _ in range(1):
             if self.stop[None] == 0:
@@ -580,21 +589,15 @@ class Engine:
                 rate_yy = (self.wall_vel[TOP] - self.wall_vel[BOTTOM]) / size[1]
                 rate_xy = self.params[14]
                 self.cell_rate[None] = ti.Vector([rate_xx, rate_yy, rate_xy])
-                self.cell_strain[None] += dt * (ti.abs(rate_xx) + ti.abs(rate_yy) + ti.abs(rate_xy))
+                self.cell_field[None] = self._affine_field()
+                total = self.cell_strain_sum[None] + dt * self.cell_rate[None]
+                self.cell_strain_sum[None] = total
+                self.cell_strain[None] = ti.abs(total[0]) + ti.abs(total[1]) + ti.abs(total[2])
                 if self.cell_strain[None] * ti.static(self._reach) > 0.5 * ti.static(self.skin):
                     self.moved[None] = 1
-
-    @ti.func
-    def _move_tilt(self, dt):
-        """The cell's tilt follows L (d tilt / dt = L_xx tilt + L_xy Ly), kept within half
-        a cell length (the same lattice of images; the pairs' image numbers change, so the
-        pair list is rebuilt)."""
-        ti.loop_config(serialize=True)
-        for _ in range(1):
-            if self.stop[None] == 0:
-                r = self.cell_rate[None]
-                size = self._cell_lengths()
-                self.tilt[None] += dt * (r[0] * self._rel(self.tilt[None]) + r[2] * size[1])
+                for wall in ti.static(range(4)):
+                    self.wall_pos[wall] += dt * self.wall_vel[wall]
+                self.tilt[None] += dt * (rate_xx * self._rel(self.tilt[None]) + rate_xy * size[1])
                 if ti.abs(self.tilt[None]) > 0.5 * size[0]:
                     self.tilt[None] -= size[0] if self.tilt[None] > 0 else -size[0]
                     self.moved[None] = 1
@@ -606,13 +609,31 @@ class Engine:
                           self.wall_pos[TOP] - self.wall_pos[BOTTOM]])
 
     @ti.func
-    def _affine_velocity(self, p):
-        """Periodic cell: the faces' affine velocity field at point p, m/s (working precision)."""
+    def _affine_field(self):
+        """Periodic cell: this cycle's affine field (`_affine_velocity`), read once per
+        loop: the left and bottom faces' velocities (m/s) and positions (m), L_xx, L_yy,
+        L_xy (1/s)."""
         r = self.cell_rate[None]
-        dx = self._rel(p[0] - self.wall_pos[LEFT])
-        dy = self._rel(p[1] - self.wall_pos[BOTTOM])
-        return ti.Vector([self.wall_vel[LEFT] + r[0] * dx + r[2] * dy,
-                          self.wall_vel[BOTTOM] + r[1] * dy])
+        return ti.Vector([self.wall_vel[LEFT], self.wall_vel[BOTTOM], self.wall_pos[LEFT],
+                          self.wall_pos[BOTTOM], r[0], r[1], r[2]], self.pos_real)
+
+    @ti.func
+    def _affine_velocity(self, p, field):
+        """Periodic cell: the affine velocity at point p, m/s (working precision)."""
+        dx = self._rel(p[0] - field[2])
+        dy = self._rel(p[1] - field[3])
+        return self._rel(ti.Vector([field[0] + field[4] * dx + field[6] * dy,
+                                    field[1] + field[5] * dy]))
+
+    @ti.func
+    def _cell_geometry(self):
+        """Periodic cell: Lx, Ly, tilt (m) and L_xx, L_yy, L_xy (1/s), read once per loop
+        (zeros with walls)."""
+        cell = ti.Vector.zero(self.pos_real, 6)
+        if ti.static(self.periodic):
+            size, r = self._cell_lengths(), self.cell_rate[None]
+            cell = ti.Vector([size[0], size[1], self.tilt[None], r[0], r[1], r[2]], self.pos_real)
+        return cell
 
     @ti.kernel
     def _wrap_bodies(self):
@@ -626,14 +647,16 @@ class Engine:
                 self._place_disk(i)
 
     @ti.func
-    def _image_shift(self, pl: ti.template(), s):
+    def _image_shift(self, pl: ti.template(), s, cell):
         """The cell vectors (float64, m) that bring pair slot s's partner to its nearest
-        image (as found at the last rebuild; zero, compiled away, with walls)."""
+        image (as found at the last rebuild; zero, compiled away, with walls); cell:
+        `_cell_geometry`."""
         shift = ti.Vector.zero(self.pos_real, 2)
         if ti.static(self.periodic):
             code = ti.cast(pl.image[s], ti.i32)
-            shift = -periodic.lattice_vector(code // 3 - 1, code % 3 - 1, self._cell_lengths(),
-                                             self.tilt[None])
+            if code != 4:   # most pairs are inside the cell
+                shift = -periodic.lattice_vector(code // 3 - 1, code % 3 - 1,
+                                                 ti.Vector([cell[0], cell[1]]), cell[2])
         return shift
 
     @ti.kernel
@@ -647,15 +670,15 @@ class Engine:
                 pl.image[s] = ti.cast(3 * (kx + 1) + (ky + 1), ti.i8)
 
     @ti.func
-    def _check_moved(self, pl: ti.template(), i, affine: ti.template(), rate, centre, half):
-        """Flag a rebuild if disk i left its Verlet reference (moved with the affine field;
-        in a periodic cell the reference is convected by the cell's field and the cell's
-        strain takes its share of the skin)."""
+    def _check_moved(self, pl: ti.template(), i, affine: ti.template(), rate, centre, half,
+                     field):
+        """Flag a rebuild if disk i moved `half` (m) from its Verlet reference (moved with
+        the affine field: in a periodic cell the reference is convected by the cell's
+        `field`, and `half` is what the cell's strain leaves of half the skin)."""
         if ti.static(self.periodic):
             ref = pl.reference[i]
-            pl.reference[i] = ref + self.params[7] * self._affine_velocity(ref)
-            limit = half - 0.5 * self.cell_strain[None] * ti.static(self._reach)
-            if (self._pos(i) - pl.reference[i]).norm_sqr() > limit * limit:
+            pl.reference[i] = ref + self.params[7] * self._affine_velocity(ref, field)
+            if (self._pos(i) - pl.reference[i]).norm_sqr() > half * half:
                 self.moved[None] = 1
         else:
             if ti.static(affine):
@@ -880,10 +903,11 @@ class Engine:
         """Pass 1 of `_forces` (nothing once `stop` is set)."""
         kn, kt, mu = self.params[0], self.params[1], self.params[2]
         wkn, wkt, wmu = self.params[3], self.params[4], self.params[5]
+        cell = self._cell_geometry()
         ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.nd):
             if self.stop[None] == 0:
-                self._disk_forces(pl, friction, dt, i, kn, kt, mu, wkn, wkt, wmu)
+                self._disk_forces(pl, friction, dt, i, kn, kt, mu, wkn, wkt, wmu, cell)
         if ti.static(self.periodic):
             self._cell_sums()
         else:
@@ -896,19 +920,23 @@ class Engine:
         and stiffnesses for the servo (module `periodic`). Nothing once `stop` is set."""
         nblk = ti.static(self.wall_blocks)
         per = (self.nd + nblk - 1) // nblk
-        ti.loop_config(serialize=nblk == 1)
-        for blk in range(nblk):
-            if self.stop[None] == 0:
-                total = ti.Vector([0.0, 0.0, 0.0, 0.0])
-                for i in range(blk * per, ti.min((blk + 1) * per, self.nd)):
-                    total += self.cell_part[i]
-                self.block_cell[blk] = total
+        if ti.static(nblk > 1):
+            for blk in range(nblk):
+                if self.stop[None] == 0:
+                    total = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                    for i in range(blk * per, ti.min((blk + 1) * per, self.nd)):
+                        total += self.cell_part[i]
+                    self.block_cell[blk] = total
         ti.loop_config(serialize=True)
         for _ in range(1):
             if self.stop[None] == 0:
                 total = ti.Vector([0.0, 0.0, 0.0, 0.0])
-                for blk in range(nblk):
-                    total += self.block_cell[blk]
+                if ti.static(nblk > 1):
+                    for blk in range(nblk):
+                        total += self.block_cell[blk]
+                else:   # CPU: one serial sum over the disks
+                    for i in range(self.nd):
+                        total += self.cell_part[i]
                 size = self._rel(self._cell_lengths())
                 fx, fy = total[0] / size[0], total[1] / size[1]
                 kx, ky = 2.0 * total[2] / size[0] ** 2, 2.0 * total[3] / size[1] ** 2
@@ -996,9 +1024,9 @@ class Engine:
 
     @ti.func
     def _disk_forces(self, pl: ti.template(), friction: ti.template(), dt, i,
-                     kn, kt, mu, wkn, wkt, wmu):
+                     kn, kt, mu, wkn, wkt, wmu, cell):
         """Disk i's wall contacts and owned pairs: its own force and torque sums, and
-        what each owned pair puts on its partner."""
+        what each owned pair puts on its partner (cell: `_cell_geometry`)."""
         disk_f, disk_t = ti.static(self._disk_force_field(), self._disk_torque_field())
         bi = self._body_of(i)
         xi = self.x[bi]
@@ -1011,7 +1039,7 @@ class Engine:
         for s in range(pl.start[i], pl.start[i] + pl.count[i]):
             j = pl.partner[s]
             bj = self._body_of(j)
-            shift = self._image_shift(pl, s)
+            shift = self._image_shift(pl, s, cell)
             xj = self.x[bj] + shift
             overlap, n, ci, cj = self._pair_arms(i, j, bj, oi, self._last_normal(pl, s), shift)
             if ti.static(self.ellipses):
@@ -1028,7 +1056,7 @@ class Engine:
                     t = tangent(n)
                     dv = self._surface_velocity(bj, cj, xj) - self._surface_velocity(bi, ci, xi)
                     if ti.static(self.periodic):   # the affine field's part: L l
-                        dv += self._affine_difference(self._rel(xj - xi))
+                        dv += self._affine_difference(self._rel(xj - xi), cell)
                     slip = dv.dot(t)
                     ft = tangential_force(pl.shear[s], kt * scale, slip, dt, fn, mu)
                     pl.shear[s] = ft
@@ -1083,10 +1111,9 @@ class Engine:
         return fi, ti_
 
     @ti.func
-    def _affine_difference(self, l):
+    def _affine_difference(self, l, cell):
         """Periodic cell: the affine field's velocity difference L l over branch l, m/s."""
-        r = self.cell_rate[None]
-        return ti.Vector([r[0] * l[0] + r[2] * l[1], r[1] * l[1]])
+        return self._rel(ti.Vector([cell[3] * l[0] + cell[5] * l[1], cell[4] * l[1]]))
 
     @ti.func
     def _stress_part(self, force, n, l, k):
@@ -1128,7 +1155,7 @@ class Engine:
     def _pair_overlap(self, pl: ti.template(), s, i, j):
         """Overlap (m) of pair slot s, member disks (or ellipses) i and j."""
         u = 0.0
-        shift = self._image_shift(pl, s)
+        shift = self._image_shift(pl, s, self._cell_geometry())
         if ti.static(self.ellipses):
             u, _, _ = self._pair_contact(i, j, ti.Vector([0.0, 0.0]), shift)
         else:
@@ -1260,8 +1287,9 @@ class Engine:
         state = {name: getattr(self, name).to_numpy() for name in self._STATE_FIELDS}
         if self.with_scale and not self.periodic:
             state["wall_scale"] = self.wall_scale.to_numpy()
-        if self.periodic:   # tilt (m), shear rate L_xy (1/s), strain since the last rebuild
-            state["cell"] = np.array([self.tilt[None], self.shear_rate, self.cell_strain[None]])
+        if self.periodic:   # tilt (m), shear rate L_xy (1/s), the strain since the last rebuild
+            state["cell"] = np.array([self.tilt[None], self.shear_rate, self.cell_strain[None],
+                                      *self.cell_strain_sum[None]])
         count, partner, shear, scale, group, normal = self.pairs.state()
         state.update(pair_count=count, pair_partner=partner, pair_shear=shear,
                      pair_reference=self.pairs.reference.to_numpy())
@@ -1286,7 +1314,9 @@ class Engine:
         if self.with_scale and not self.periodic and "wall_scale" in state:
             self.wall_scale.from_numpy(state["wall_scale"])
         if self.periodic:
-            self.tilt[None], self.shear_rate, self.cell_strain[None] = (float(v) for v in state["cell"])
+            tilt, self.shear_rate, strain, *strain_sum = (float(v) for v in state["cell"])
+            self.tilt[None], self.cell_strain[None] = tilt, strain
+            self.cell_strain_sum[None] = strain_sum
         if self.clumped:
             self._place_disks()
         if self.ellipses:

@@ -22,7 +22,7 @@ def _gather_pairs(e: ti.template(), pl: ti.template(), overlap: ti.types.ndarray
         for k in range(pl.count[i]):
             slot = pl.start[i] + k
             j = pl.partner[slot]
-            u, n, c = e._pair_contact(i, j, e._last_normal(pl, slot), e._image_shift(pl, slot))
+            u, n, c = e._pair_contact(i, j, e._last_normal(pl, slot), e._image_shift(pl, slot, e._cell_geometry()))
             overlap[i, k] = u
             if u > 0:
                 s = 1.0
