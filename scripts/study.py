@@ -146,7 +146,14 @@ def scene_for(spec, base):
 
 
 def _comparable(scene_dict):
-    d = json.loads(json.dumps(scene_dict))
+    """A scene dict as the study compares scenes: with the defaults of keys that did not
+    exist when it was written (a sample of 2026 without `protocol.boundary` ran walls),
+    without what is how it ran rather than what it models."""
+    from taichi_dem.scene import Scene, SceneError
+    try:
+        d = Scene.from_dict(json.loads(json.dumps(scene_dict))).to_dict()
+    except SceneError:   # a key this version no longer knows: compare as written
+        d = json.loads(json.dumps(scene_dict))
     d.pop("video", None)        # a recorded video is how a sample ran, not what it models
     for section, key in RUNTIME_KEYS:
         d.get(section, {}).pop(key, None)
