@@ -234,3 +234,26 @@ def test_nearest_image_and_wrap_agree_with_brute_force():
     assert np.allclose(got[near], best[near], atol=1e-15)
     with pytest.raises(ValueError, match="3 contact ranges"):
         periodic.grid_cells(size, 0.0, 0.005, (100, 100))
+
+
+def test_a_periodic_run_writes_nearest_image_tables_and_draws_the_images(tmp_path):
+    """The whole `run_biaxial` in a cell (40 clumps, case 2): every branch vector of the
+    contact table is shorter than two grain lengths (nearest images, none spans the
+    cell), the table's stress is the confinement on the lateral axis, the JSONs name the
+    boundary, and the drawing adds the images of the grains crossing a face."""
+    from taichi_dem import biaxial
+    scene = Scene.from_dict({"grains": {"n": 40, "a2": 2.25, "case": 2},
+                             "protocol": {"boundary": "periodic", "full_strain": 0.0,
+                                          "small_strain": 0.002}})
+    summary = biaxial.run_biaxial(scene, tmp_path, pictures=True)
+    assert summary["boundary"] == "periodic"
+    table = np.genfromtxt(tmp_path / "contacts.csv", delimiter=",", names=True)
+    grain_length = 2 * math.sqrt(2.25) * 1.2 * scene.grains.radius
+    assert 0 < table["l"].max() < 2 * grain_length
+    cell = np.asarray(summary["stress_contacts"])
+    assert cell[0, 0] == pytest.approx(1e5, rel=0.02)     # the state the tests start from
+    assert (tmp_path / "snapshot.png").is_file()
+    state = dict(np.load(tmp_path / "states" / "equilibrium.npz"))
+    drawn = biaxial.drawing(state)
+    assert len(drawn["disk_xy"]) > len(state["disk_xy"])   # images of the grains on the faces
+    assert drawn["disk_xy"][:, 0].min() < state["box"][0] < drawn["disk_xy"][:, 0].max()
