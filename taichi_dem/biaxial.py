@@ -192,6 +192,21 @@ def _close_across(e, scene, progress, start=None, on_chunk=None):
                             progress=lambda c, err, value: progress("closing", c, stress_error=err))
 
 
+def _check_cell(scene, radii, templates):
+    """A periodic cell must stay 3 contact ranges wide through the compaction of the
+    disks (the grains' bounding circles) and the confinement of the grains (contact range
+    of clump members, or of the ellipses' bounding circles)."""
+    g, skin, aspect = scene.grains, scene.numerics.skin, scene.protocol.aspect
+    a = math.sqrt(g.a2)
+    disks = a * radii
+    periodic.check_cell_size(g.n, np.pi * np.sum(disks**2), aspect,
+                             2 * disks.max() + skin * disks.min(), "disks")
+    if g.shape != "disk":
+        members = np.concatenate([t.radii for t in templates]) if templates else disks
+        periodic.check_cell_size(g.n, np.pi * np.sum(radii**2), aspect,
+                                 2 * members.max() + skin * members.min(), "grains")
+
+
 def _rng_state(rng):
     return json.loads(json.dumps(rng.bit_generator.state))
 
@@ -245,6 +260,8 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
         t0 = time.perf_counter()
         if phase is None:
             radii = generate.size_mix(g.n, g.radius, rng)
+            if p.boundary == "periodic":   # fail now, not when the cell has shrunk
+                _check_cell(scene, radii, templates)
             x, box = generate.random_cloud(math.sqrt(g.a2) * radii, p.aspect,
                                            p.initial_solid_fraction, rng)
             order = generate.spatial_order(x, 4 * math.sqrt(g.a2) * radii.max())

@@ -588,7 +588,7 @@ class Engine:
                 rate_xx = (self.wall_vel[RIGHT] - self.wall_vel[LEFT]) / size[0]
                 rate_yy = (self.wall_vel[TOP] - self.wall_vel[BOTTOM]) / size[1]
                 rate_xy = self.params[14]
-                self.cell_rate[None] = ti.Vector([rate_xx, rate_yy, rate_xy])
+                self.cell_rate[None] = self._rel(ti.Vector([rate_xx, rate_yy, rate_xy]))
                 self.cell_field[None] = self._affine_field()
                 total = self.cell_strain_sum[None] + dt * self.cell_rate[None]
                 self.cell_strain_sum[None] = total

@@ -83,6 +83,25 @@ def grid_cells(size, tilt, cell, capacity):
     return used
 
 
+#: Solid fraction of a packing at the confinement, a little above the densest the protocol
+#: makes (disks 0.85-0.86, grains up to 0.90)
+CONFINED_SOLID_FRACTION = 0.92
+
+
+def check_cell_size(n, area, aspect, reach, what):
+    """SceneError unless a periodic cell of `n` grains of total area `area` (m^2) at box
+    aspect `aspect`, once confined, stays 3 contact ranges `reach` (m) wide (the grid's
+    minimum, `grid_cells`); `what` names the phase's bodies."""
+    from .scene import SceneError
+    height = np.sqrt(area / (CONFINED_SOLID_FRACTION * aspect))
+    side = min(height, aspect * height)
+    if side < 3 * reach:
+        needed = int(np.ceil(n * (3 * reach / side) ** 2))
+        raise SceneError(f"grains.n={n}: a periodic cell of {n} {what} is about {side:.3g} m "
+                         f"across once confined, less than 3 contact ranges ({3 * reach:.3g} m); "
+                         f"use at least {needed} grains (or protocol.boundary='walls')")
+
+
 def image_copies(xy, r, box, tilt=0.0):
     """Indices and shifted centres of the images of disks (centres xy, radii r) that
     reach into the cell `box` from outside it (for drawing a cell with grains crossing

@@ -257,3 +257,21 @@ def test_a_periodic_run_writes_nearest_image_tables_and_draws_the_images(tmp_pat
     drawn = biaxial.drawing(state)
     assert len(drawn["disk_xy"]) > len(state["disk_xy"])   # images of the grains on the faces
     assert drawn["disk_xy"][:, 0].min() < state["box"][0] < drawn["disk_xy"][:, 0].max()
+
+
+def test_a_cell_too_small_for_its_grains_is_refused_before_any_work():
+    """60 ellipses of a2 = 2.25 would confine to a cell under 3 contact ranges (their
+    bounding circles) wide: a SceneError naming grains.n and the count that fits, before
+    generation; the same grains as clumps (small members) fit."""
+    import time
+    from taichi_dem.scene import SceneError
+    scene = Scene.from_dict({"grains": {"n": 60, "a2": 2.25, "shape": "ellipse"},
+                             "protocol": {"boundary": "periodic"}})
+    t0 = time.perf_counter()
+    with pytest.raises(SceneError, match=r"grains.n=60: .* use at least \d+ grains"):
+        prepare_sample(scene)
+    assert time.perf_counter() - t0 < 5
+    from taichi_dem import biaxial, generate
+    radii = generate.size_mix(60, scene.grains.radius, np.random.default_rng(0))
+    clumps = scene.with_changes(grains={"shape": "clump"})
+    biaxial._check_cell(clumps, radii, biaxial.clump_templates(clumps))
