@@ -195,7 +195,8 @@ def _close_across(e, scene, progress, start=None, on_chunk=None):
 def _check_cell(scene, radii, templates):
     """A periodic cell must stay 3 contact ranges wide through the compaction of the
     disks (the grains' bounding circles) and the confinement of the grains (contact range
-    of clump members, or of the ellipses' bounding circles)."""
+    of clump members, or of the ellipses' bounding circles; cases 2 and 3 closing across
+    the grains leave the cell a2 times longer along them, as the box)."""
     g, skin, aspect = scene.grains, scene.numerics.skin, scene.protocol.aspect
     a = math.sqrt(g.a2)
     disks = a * radii
@@ -203,6 +204,8 @@ def _check_cell(scene, radii, templates):
                              2 * disks.max() + skin * disks.min(), "disks")
     if g.shape != "disk":
         members = np.concatenate([t.radii for t in templates]) if templates else disks
+        if _closes_across(scene):   # the faces across the grains close first: the cell
+            aspect = aspect * g.a2 if g.case == 2 else aspect / g.a2   # stretches along them
         periodic.check_cell_size(g.n, np.pi * np.sum(radii**2), aspect,
                                  2 * members.max() + skin * members.min(), "grains")
 

@@ -275,3 +275,8 @@ def test_a_cell_too_small_for_its_grains_is_refused_before_any_work():
     radii = generate.size_mix(60, scene.grains.radius, np.random.default_rng(0))
     clumps = scene.with_changes(grains={"shape": "clump"})
     biaxial._check_cell(clumps, radii, biaxial.clump_templates(clumps))
+    # 150 ellipses fit in case 1, not in case 2, whose faces across the grains close first
+    radii = generate.size_mix(150, scene.grains.radius, np.random.default_rng(0))
+    biaxial._check_cell(scene.with_changes(grains={"n": 150}), radii, None)
+    with pytest.raises(SceneError, match="grains.n=150"):
+        biaxial._check_cell(scene.with_changes(grains={"n": 150, "case": 2}), radii, None)
