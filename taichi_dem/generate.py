@@ -4,6 +4,8 @@ Size mix (REFERENCE section 1, number fractions): 40 % 0.8 R, 32.5 % 1.0 R, 27.5
 """
 import numpy as np
 
+from .periodic import nearest_image_np
+
 SIZE_MIX = ((0.8, 0.40), (1.0, 0.325), (1.2, 0.275))
 
 
@@ -91,7 +93,7 @@ def dilation_without_overlap(x, radii, box, periodic=False):
     if len(pairs):
         d = x[pairs[:, 0]] - x[pairs[:, 1]]
         if periodic:
-            d -= np.round(d / size) * size
+            d = nearest_image_np(d, size)
         d = np.linalg.norm(d, axis=1)
         s = max(s, float(np.max((radii[pairs[:, 0]] + radii[pairs[:, 1]]) / d)))
     if periodic:

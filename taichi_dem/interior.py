@@ -21,7 +21,6 @@ and contact inside, arms at the nearest image), the same values as the whole-cel
 import numpy as np
 
 from . import measure
-from .periodic import nearest_image_np
 
 
 def region(box, margin):
@@ -92,10 +91,7 @@ def describe(e, table, margin):
     sigma = np.zeros((2, 2))
     for grain, force in ((b, f), (a, -f)):
         keep = centre_in[grain]
-        arm = c[keep] - x[grain[keep]]
-        if e.periodic:
-            x0, x1, y0, y1 = measure.box(e)
-            arm = nearest_image_np(arm, (x1 - x0, y1 - y0), measure.tilt(e))
+        arm = measure.nearest_images(e, c[keep] - x[grain[keep]])
         sigma -= np.einsum("ci,cj->ij", force[keep], arm)
     sigma /= volume
     contacts_of = np.bincount(a, minlength=e.nb) + np.bincount(b, minlength=e.nb)

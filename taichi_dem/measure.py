@@ -113,15 +113,20 @@ def tilt(e):
     return float(e.tilt[None]) if e.periodic else 0.0
 
 
-def branch_vectors(e, a, b):
-    """Branch vectors (m) from the centres of bodies a to those of b (index arrays), at
-    the nearest image in a periodic cell."""
-    x = e.x.to_numpy().astype(float)
-    d = x[b] - x[a]
+def nearest_images(e, d):
+    """Separations d (..., 2; m) at their nearest images in a periodic cell (unchanged
+    with walls)."""
     if e.periodic:
         x0, x1, y0, y1 = box(e)
         d = nearest_image_np(d, (x1 - x0, y1 - y0), tilt(e))
     return d
+
+
+def branch_vectors(e, a, b):
+    """Branch vectors (m) from the centres of bodies a to those of b (index arrays), at
+    the nearest image in a periodic cell."""
+    x = e.x.to_numpy().astype(float)
+    return nearest_images(e, x[b] - x[a])
 
 
 def box(e):

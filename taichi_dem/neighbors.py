@@ -123,7 +123,7 @@ class PairList:
             size = ti.Vector([cell[0], cell[1]])
             kx, ky = periodic.image_numbers(d, size, cell[2])
             d -= periodic.lattice_vector(kx, ky, size, cell[2])
-            code = 3 * (kx + 1) + (ky + 1)
+            code = periodic.image_code(kx, ky)
         return d, code
 
     @ti.kernel

@@ -36,6 +36,12 @@ def image_numbers(d, size, tilt):
 
 
 @ti.func
+def image_code(kx, ky):
+    """Image numbers kx, ky in -1..1 packed into one number 0..8 (4: the cell itself)."""
+    return 3 * (kx + 1) + (ky + 1)
+
+
+@ti.func
 def lattice_vector(kx, ky, size, tilt):
     """kx times the cell's first vector plus ky times its second, m."""
     return ti.Vector([kx * size[0] + ky * tilt, ky * size[1]])

@@ -124,7 +124,7 @@ class PeriodicCell:
             for s in range(pl.start[i], pl.start[i] + pl.count[i]):
                 kx, ky = periodic.image_numbers(pos[pl.partner[s]] - pos[i], self._cell_lengths(),
                                                 self.tilt[None])
-                pl.image[s] = ti.cast(3 * (kx + 1) + (ky + 1), ti.i8)
+                pl.image[s] = ti.cast(periodic.image_code(kx, ky), ti.i8)
 
     @ti.func
     def _cell_sums(self):
