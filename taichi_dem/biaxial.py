@@ -100,24 +100,25 @@ def drawing(state):
     or filled ellipses where the state has semi-axes, and `orientation`, their major axes'
     angles. In a periodic cell (`cell_tilt` in the state) the images of the grains that
     cross a face are drawn too."""
-    box = tuple(float(b) for b in state["box"])
-    periodic_cell = "cell_tilt" in state
     if "semi_axes" in state:
-        axes, centre, angle = state["semi_axes"], state["x"], state["angle"]
-        if periodic_cell:
-            copies = periodic.image_copies(centre, axes[:, 0], box, float(state["cell_tilt"]))
-            k = copies[:, 0].astype(int)
-            centre, axes, angle = (np.concatenate([centre, copies[:, 1:]]),
-                                   np.concatenate([axes, axes[k]]), np.concatenate([angle, angle[k]]))
+        axes = state["semi_axes"]
+        centre, axes, angle = _with_images(state, state["x"], axes[:, 0], axes, state["angle"])
         return dict(ellipses=dict(centre=centre, A=axes[:, 0], B=axes[:, 1], angle=angle),
                     ellipse_style="filled", orientation=angle)
-    xy, r, grain = state["disk_xy"], state["disk_r"], state["disk_body"]
-    if periodic_cell:
-        copies = periodic.image_copies(xy, r, box, float(state["cell_tilt"]))
-        k = copies[:, 0].astype(int)
-        xy, r, grain = (np.concatenate([xy, copies[:, 1:]]), np.concatenate([r, r[k]]),
-                        np.concatenate([grain, grain[k]]))
+    r = state["disk_r"]
+    xy, r, grain = _with_images(state, state["disk_xy"], r, r, state["disk_body"])
     return dict(disk_xy=xy, disk_r=r, disk_grain=grain, orientation=state["angle"])
+
+
+def _with_images(state, centres, reach, *columns):
+    """Centres (m) and per-body columns with, in a periodic cell, the images of the bodies
+    (reaching `reach`, m, from their centres) that cross a face appended."""
+    if "cell_tilt" not in state:
+        return (centres, *columns)
+    box = tuple(float(b) for b in state["box"])
+    copies = periodic.image_copies(centres, reach, box, float(state["cell_tilt"]))
+    k = copies[:, 0].astype(int)
+    return (np.concatenate([centres, copies[:, 1:]]), *(np.concatenate([c, c[k]]) for c in columns))
 
 
 def force_chains(x, table):
