@@ -8,8 +8,9 @@ The same bodies run in a box of walls and in a periodic cell with the faces at t
 walls' places, every wall (or face) servo-held at 100 kPa so that every reduction of a
 protocol cycle runs (wall or cell sums, servo), Eq. 1 every cycle for clumps. Rounds
 alternate between the two, so a shared machine's drift hits both alike; the table gives
-M disk-steps/s (best and median round) and the median of the per-round ratios
-periodic / walls (speed; 1.0 = the same).
+M disk-steps/s (best and median round), the median of the per-round ratios
+periodic / walls (speed; 1.0 = the same) and the grain contacts of each at the end (the
+cell has no wall layer: more contacts on the same disks).
 """
 from __future__ import annotations
 
@@ -36,6 +37,7 @@ def race(name, rounds, threads, precision="float64"):
     import taichi as ti
     from taichi_dem.engine import Engine
     from taichi_dem.scene import Numerics
+    from taichi_dem.export import grain_contacts
     assembly, box, dt, skin = scene_assembly(name)
     update = 1 if assembly.clumped else 0
     engines = {}
@@ -49,7 +51,7 @@ def race(name, rounds, threads, precision="float64"):
         # its face layer first closes the gaps the walls left, with rebuilds
         e.step(max(2000, 40_000_000 // assembly.n_disks))
         engines[boundary] = e
-    steps = max(50, 2_000_000 // assembly.n_disks)
+    steps = max(200, 4_000_000 // assembly.n_disks)
     times = {b: [] for b in engines}
     rebuilds = {b: e.rebuilds for b, e in engines.items()}
     for _ in range(rounds):
@@ -60,7 +62,8 @@ def race(name, rounds, threads, precision="float64"):
             ti.sync()
             times[boundary].append((time.perf_counter() - t0) / steps)
     rebuilds = {b: e.rebuilds - rebuilds[b] for b, e in engines.items()}
-    return assembly.n_disks, steps * rounds, times, rebuilds
+    contacts = {b: len(grain_contacts(e)["a"]) for b, e in engines.items()}
+    return assembly.n_disks, steps * rounds, times, rebuilds, contacts
 
 
 def main(argv=None):
@@ -73,15 +76,17 @@ def main(argv=None):
     print(f"{a.threads} threads, {a.precision}, servo 100 kPa on every wall / face, "
           f"{a.rounds} interleaved rounds")
     print("| scene | member disks | walls best / median (M disk-steps/s) | periodic best / "
-          "median | median of per-round ratios periodic / walls | rebuilds walls / periodic |")
-    print("|---|---|---|---|---|---|")
+          "median | median of per-round ratios periodic / walls | rebuilds walls / periodic "
+          "| grain contacts walls / periodic |")
+    print("|---|---|---|---|---|---|---|")
     for name in a.scenes:
-        nd, steps, t, rebuilds = race(name, a.rounds, a.threads, a.precision)
+        nd, steps, t, rebuilds, contacts = race(name, a.rounds, a.threads, a.precision)
         w, p = t["walls"], t["periodic"]
         ratio = statistics.median(tw / tp for tw, tp in zip(w, p))
         print(f"| {name} | {nd:,} | {nd / min(w) / 1e6:.2f} / {nd / statistics.median(w) / 1e6:.2f} "
               f"| {nd / min(p) / 1e6:.2f} / {nd / statistics.median(p) / 1e6:.2f} | {ratio:.3f} "
-              f"| {rebuilds['walls']} / {rebuilds['periodic']} in {steps} cycles |", flush=True)
+              f"| {rebuilds['walls']} / {rebuilds['periodic']} in {steps} cycles "
+              f"| {contacts['walls']:,} / {contacts['periodic']:,} |", flush=True)
 
 
 if __name__ == "__main__":

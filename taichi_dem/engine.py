@@ -38,7 +38,7 @@ from . import ellipse, periodic, runtime
 from .contact_law import tangent, cross2, normal_force, tangential_force
 from .faces import LEFT, RIGHT, BOTTOM, TOP, WALL_NAMES  # noqa: F401  (imported from here too)
 from .neighbors import PairList
-from .periodic_cell import PeriodicCell
+from .periodic_cell import CELL_BLOCK, PeriodicCell
 from .scene import Material, Numerics, SceneError, validate
 
 _INWARD = ((1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0))  # wall normal into the box
@@ -182,18 +182,29 @@ class Engine(PeriodicCell):
         self.wall_blocks = 1 if cpu else WALL_BLOCKS
         self.block_fn = ti.Vector.field(4, real, self.wall_blocks)
         self.block_k = ti.Vector.field(4, real, self.wall_blocks)
+        self.cell_by_block = False
         if self.periodic:
             self.tilt = ti.field(pos, ())             # x offset of the images above, m
             self.cell_rate = ti.Vector.field(3, real, ())   # L_xx, L_yy, L_xy of the cycle, 1/s
             self.cell_field = ti.Vector.field(7, pos, ())   # its affine field (`_affine_field`)
+            # the cell when the Verlet references were taken (left, bottom face, Lx, Ly,
+            # tilt; m) and the affine map that carries them with the cell since (`_home_map`)
+            self.cell_home = ti.Vector.field(5, pos, ())
+            self.cell_map = ti.Vector.field(5, pos, ())
             # L dt summed since the last rebuild (xx, yy, xy), and the bound it sets on the
             # affine change of a pair's separation per unit separation, |xx| + |yy| + |xy|
             self.cell_strain_sum = ti.Vector.field(3, real, ())
             self.cell_strain = ti.field(real, ())
-            # each disk's owned pairs: sum f_a l_a (xx, yy; N m) and sum k_n (n_a l_a)^2
-            # (xx, yy; N m), summed in order by `_cell_sums`
-            self.cell_part = ti.Vector.field(4, real, nd)
-            self.block_cell = ti.Vector.field(4, real, self.wall_blocks)
+            # the cell sums from each disk's owned pairs, sum f_a l_a (xx, yy; N m) and
+            # sum k_n (n_a l_a)^2 (xx, yy; N m), in a fixed order: by blocks of disks, then
+            # over the blocks (`_cell_sums`). On a CPU the force loop runs by blocks of
+            # CELL_BLOCK disks and sums as it goes; a GPU keeps each disk's share
+            # (`cell_part`) and sums WALL_BLOCKS blocks of them
+            self.cell_by_block = cpu
+            self.cell_blocks = -(-nd // CELL_BLOCK) if cpu else WALL_BLOCKS
+            self.block_cell = ti.Vector.field(4, real, self.cell_blocks)
+            if not cpu:
+                self.cell_part = ti.Vector.field(4, real, nd)
         if self.with_scale and not self.periodic:
             self.wall_scale = ti.field(real, (nd, 4))   # kN_disk / kN_wall (Eq. 1)
             self.wall_scale.fill(1.0)
@@ -378,6 +389,7 @@ class Engine(PeriodicCell):
                 raise InstabilityError(f"unstable run at cycle {self.cycle}, cause: cell: {err}")
             self.cell_strain[None] = 0.0
             self.cell_strain_sum[None] = ti.Vector([0.0, 0.0, 0.0])
+            self.cell_home[None] = ti.Vector([x0, y0, size[0], size[1], tilt])
             self._wrap_bodies()
         pos, body = self._disk_pos_field(), self._body_field()
         while True:
@@ -502,9 +514,10 @@ class Engine(PeriodicCell):
         centre = 0.5 * ti.Vector([self.wall_pos[LEFT] + self.wall_pos[RIGHT],
                                   self.wall_pos[BOTTOM] + self.wall_pos[TOP]])
         field = ti.Vector.zero(self.pos_real, 7)
+        home_map = ti.Vector.zero(self.pos_real, 5)
         if ti.static(self.periodic):   # the cycle's affine field, and the skin it leaves
             self._update_cell(affine, dt, rate, centre)
-            field = self.cell_field[None]
+            field, home_map = self.cell_field[None], self.cell_map[None]
             half -= 0.5 * self.cell_strain[None] * ti.static(self._reach)
         ti.loop_config(serialize=self.serial_light)
         for b in range(self.nb):
@@ -532,11 +545,11 @@ class Engine(PeriodicCell):
                     self.rot[b] = ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])])
                     for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
                         self._place_disk(i)
-                        self._check_moved(pl, i, affine, rate, centre, half, field)
+                        self._check_moved(pl, i, affine, rate, centre, half, home_map)
                 else:
                     if ti.static(self.ellipses):
                         self._orient_ellipse(b)
-                    self._check_moved(pl, b, affine, rate, centre, half, field)
+                    self._check_moved(pl, b, affine, rate, centre, half, home_map)
         if ti.static(not self.periodic):   # a cell's faces moved in `_update_cell`
             ti.loop_config(serialize=True)
             for wall in range(4):
@@ -563,14 +576,13 @@ class Engine(PeriodicCell):
 
     @ti.func
     def _check_moved(self, pl: ti.template(), i, affine: ti.template(), rate, centre, half,
-                     field):
+                     home_map):
         """Flag a rebuild if disk i moved `half` (m) from its Verlet reference (moved with
-        the affine field: in a periodic cell the reference is convected by the cell's
-        `field`, and `half` is what the cell's strain leaves of half the skin)."""
+        the affine field: in a periodic cell the reference is carried by the cell's
+        deformation since the rebuild, `home_map`, and `half` is what the cell's strain
+        leaves of half the skin)."""
         if ti.static(self.periodic):
-            ref = pl.reference[i]
-            pl.reference[i] = ref + self.params[7] * self._affine_velocity(ref, field)
-            if (self._pos(i) - pl.reference[i]).norm_sqr() > half * half:
+            if (self._pos(i) - self._carried(pl.reference[i], home_map)).norm_sqr() > half * half:
                 self.moved[None] = 1
         else:
             if ti.static(affine):
@@ -796,10 +808,15 @@ class Engine(PeriodicCell):
         kn, kt, mu = self.params[0], self.params[1], self.params[2]
         wkn, wkt, wmu = self.params[3], self.params[4], self.params[5]
         cell = self._cell_geometry()
-        ti.loop_config(serialize=self.serial_heavy)
-        for i in range(self.nd):
-            if self.stop[None] == 0:
-                self._disk_forces(pl, friction, dt, i, kn, kt, mu, wkn, wkt, wmu, cell)
+        if ti.static(self.cell_by_block):
+            self._cell_forces(pl, friction, dt, kn, kt, mu, cell)
+        else:
+            ti.loop_config(serialize=self.serial_heavy)
+            for i in range(self.nd):
+                if self.stop[None] == 0:
+                    part = self._disk_forces(pl, friction, dt, i, kn, kt, mu, wkn, wkt, wmu, cell)
+                    if ti.static(self.periodic):
+                        self.cell_part[i] = part
         if ti.static(self.periodic):
             self._cell_sums()
         else:
@@ -886,7 +903,8 @@ class Engine(PeriodicCell):
     def _disk_forces(self, pl: ti.template(), friction: ti.template(), dt, i,
                      kn, kt, mu, wkn, wkt, wmu, cell):
         """Disk i's wall contacts and owned pairs: its own force and torque sums, and
-        what each owned pair puts on its partner (cell: `_cell_geometry`)."""
+        what each owned pair puts on its partner (cell: `_cell_geometry`). Returns the
+        pairs' share of the cell sums (`_stress_part`; zero with walls)."""
         disk_f, disk_t = ti.static(self._disk_force_field(), self._disk_torque_field())
         bi = self._body_of(i)
         xi = self.x[bi]
@@ -895,7 +913,7 @@ class Engine(PeriodicCell):
             oi = self._member_arm(i, bi)
         fi = ti.Vector([0.0, 0.0])
         ti_ = 0.0
-        part = ti.Vector([0.0, 0.0, 0.0, 0.0])   # periodic cell: `cell_part`
+        part = ti.Vector([0.0, 0.0, 0.0, 0.0])   # periodic cell: its share of the cell sums
         for s in range(pl.start[i], pl.start[i] + pl.count[i]):
             j = pl.partner[s]
             bj = self._body_of(j)
@@ -929,12 +947,11 @@ class Engine(PeriodicCell):
             elif ti.static(friction):
                 pl.shear[s] = 0.0
             pl.pair_load[s] = ti.Vector([force[0], force[1], torque_j])
-        if ti.static(self.periodic):
-            self.cell_part[i] = part
-        else:
+        if ti.static(not self.periodic):
             fi, ti_ = self._disk_wall_forces(friction, dt, i, bi, xi, oi, wkn, wkt, wmu, fi, ti_)
         disk_f[i] = fi
         disk_t[i] = ti_
+        return part
 
     @ti.func
     def _disk_wall_forces(self, friction: ti.template(), dt, i, bi, xi, oi, wkn, wkt, wmu,
@@ -1136,6 +1153,7 @@ class Engine(PeriodicCell):
         if self.with_scale and not self.periodic:
             state["wall_scale"] = self.wall_scale.to_numpy()
         if self.periodic:   # tilt (m), shear rate L_xy (1/s), the strain since the last rebuild
+            self._rebase_references(self.pairs)   # the references of now, as with walls
             state["cell"] = np.array([self.tilt[None], self.shear_rate, self.cell_strain[None],
                                       *self.cell_strain_sum[None]])
         count, partner, shear, scale, group, normal = self.pairs.state()
@@ -1178,7 +1196,9 @@ class Engine(PeriodicCell):
         self.pairs.load(state["pair_count"], state["pair_partner"], state["pair_shear"],
                         state.get("pair_scale"), state.get("pair_group"), state.get("pair_normal"))
         self.pairs.reference.from_numpy(state["pair_reference"])
-        if self.periodic:
+        if self.periodic:   # references of the cell now
+            x0, x1, y0, y1 = (float(v) for v in state["wall_pos"])
+            self.cell_home[None] = ti.Vector([x0, y0, x1 - x0, y1 - y0, float(self.tilt[None])])
             self._find_images(self.pairs)
         self._find_wall_candidates(self.pairs)
         self.cycle, self.time = int(state["cycle"]), float(state["time"])

@@ -5,14 +5,17 @@ wrap of bodies at rebuilds. `Engine` inherits them; its loops call them in `ti.s
 branches, so a box of walls compiles none of them.
 
 Fields they use (allocated by `Engine` only for a cell): `tilt`, `cell_rate`,
-`cell_field`, `cell_strain`, `cell_strain_sum`, `cell_part`, `block_cell`; the faces are
-the walls' `wall_pos`, `wall_vel`, `wall_force`, `wall_stiffness`.
+`cell_field`, `cell_home`, `cell_map`, `cell_strain`, `cell_strain_sum`, `block_cell`
+(and `cell_part` on a GPU); the faces are the walls' `wall_pos`, `wall_vel`, `wall_force`,
+`wall_stiffness`.
 """
 import taichi as ti
 
 from . import periodic
 from .faces import LEFT, RIGHT, BOTTOM, TOP
 from .scene import SceneError
+
+CELL_BLOCK = 8   # disks per block of the force loop on a CPU (`_cell_forces`)
 
 
 class PeriodicCell:
@@ -30,12 +33,13 @@ class PeriodicCell:
     def _update_cell(self, affine: ti.template(), dt, rate, centre):
         """Periodic cell, one cycle of it before the bodies move: the faces' velocities
         and the velocity gradient L they make (`cell_rate`); the affine field the bodies
-        and references move with (`cell_field`, of the cell at the start of the cycle);
-        the cell strain since the last rebuild (the sum of L dt: a servo's back and forth
-        cancels), which flags a rebuild once the affine motion may have taken half the
-        skin from a pair (`_check_moved`); then the faces move, and the tilt follows L
-        (d tilt / dt = L_xx tilt + L_xy Ly) within half a cell length (the same lattice
-        of images: the pairs' image numbers change, so a wrap flags a rebuild)."""
+        move with (`cell_field`, of the cell at the start of the cycle); the cell strain
+        since the last rebuild (the sum of L dt: a servo's back and forth cancels), which
+        flags a rebuild once the affine motion may have taken half the skin from a pair
+        (`_check_moved`); then the faces move, and the tilt follows L (d tilt / dt =
+        L_xx tilt + L_xy Ly) within half a cell length (the same lattice of images: the
+        pairs' image numbers change, so a wrap flags a rebuild); last, the map that
+        carries the Verlet references to the cell now (`cell_map`)."""
         ti.loop_config(serialize=True)
         for _ in range(1):
             if self.stop[None] == 0:
@@ -58,6 +62,41 @@ class PeriodicCell:
                 if ti.abs(self.tilt[None]) > 0.5 * size[0]:
                     self.tilt[None] -= size[0] if self.tilt[None] > 0 else -size[0]
                     self.moved[None] = 1
+                self.cell_map[None] = self._home_map()   # where the references are now
+
+    @ti.func
+    def _home_map(self):
+        """Periodic cell: the affine map x -> F x + c (F_xx, F_xy, F_yy, c_x, c_y) that
+        takes the cell of the last rebuild (`cell_home`) to the cell now, F = h h_home^-1:
+        what the faces' field did to a point since (an exact image of the Euler steps, as
+        fractional coordinates do not change), so the Verlet references need no update."""
+        home = self.cell_home[None]
+        size = self._cell_lengths()
+        fxx, fyy = size[0] / home[2], size[1] / home[3]
+        fxy = (self.tilt[None] - fxx * home[4]) / home[3]
+        return ti.Vector([fxx, fxy, fyy,
+                          self.wall_pos[LEFT] - fxx * home[0] - fxy * home[1],
+                          self.wall_pos[BOTTOM] - fyy * home[1]])
+
+    @ti.func
+    def _carried(self, p, home_map):
+        """Periodic cell: point p of the last rebuild's cell where the cell's deformation
+        has carried it now (m)."""
+        return ti.Vector([home_map[0] * p[0] + home_map[1] * p[1] + home_map[3],
+                          home_map[2] * p[1] + home_map[4]])
+
+    @ti.kernel
+    def _rebase_references(self, pl: ti.template()):
+        """Periodic cell: the Verlet references carried to the cell now, which becomes
+        their home (for a state copy: the references it holds are those of now)."""
+        home_map = self._home_map()
+        for i in range(pl.n):
+            pl.reference[i] = self._carried(pl.reference[i], home_map)
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            size = self._cell_lengths()
+            self.cell_home[None] = ti.Vector([self.wall_pos[LEFT], self.wall_pos[BOTTOM],
+                                              size[0], size[1], self.tilt[None]])
 
     @ti.func
     def _cell_lengths(self):
@@ -127,13 +166,29 @@ class PeriodicCell:
                 pl.image[s] = ti.cast(periodic.image_code(kx, ky), ti.i8)
 
     @ti.func
+    def _cell_forces(self, pl: ti.template(), friction: ti.template(), dt, kn, kt, mu, cell):
+        """Periodic cell on a CPU: the force loop by blocks of `CELL_BLOCK` consecutive
+        disks (many small blocks, so that the threads share them), each summing its
+        disks' shares of the cell sums in order into `block_cell`."""
+        ti.loop_config(serialize=self.serial_heavy)
+        for blk in range(self.cell_blocks):
+            total = ti.Vector([0.0, 0.0, 0.0, 0.0])
+            for k in range(CELL_BLOCK):
+                i = blk * CELL_BLOCK + k
+                if i < self.nd and self.stop[None] == 0:
+                    total += self._disk_forces(pl, friction, dt, i, kn, kt, mu, 0.0, 0.0, 0.0,
+                                               cell)
+            self.block_cell[blk] = total
+
+    @ti.func
     def _cell_sums(self):
-        """Periodic cell: the disks' `cell_part`s summed in a fixed order (as
-        `_wall_sums`), then the faces' forces (the contact stress times the face area)
-        and stiffnesses for the servo (module `periodic`). Nothing once `stop` is set."""
-        nblk = ti.static(self.wall_blocks)
+        """Periodic cell: the disks' shares of the stress summed in a fixed order (by
+        blocks of disks, then over blocks, as `_wall_sums`: the same on any number of
+        threads), then the faces' forces (the contact stress times the face area) and
+        stiffnesses for the servo (module `periodic`). Nothing once `stop` is set."""
+        nblk = ti.static(self.cell_blocks)
         per = (self.nd + nblk - 1) // nblk
-        if ti.static(nblk > 1):
+        if ti.static(not self.cell_by_block):   # a GPU: blocks of the disks' shares
             for blk in range(nblk):
                 if self.stop[None] == 0:
                     total = ti.Vector([0.0, 0.0, 0.0, 0.0])
@@ -144,12 +199,8 @@ class PeriodicCell:
         for _ in range(1):
             if self.stop[None] == 0:
                 total = ti.Vector([0.0, 0.0, 0.0, 0.0])
-                if ti.static(nblk > 1):
-                    for blk in range(nblk):
-                        total += self.block_cell[blk]
-                else:   # CPU: one serial sum over the disks
-                    for i in range(self.nd):
-                        total += self.cell_part[i]
+                for blk in range(nblk):
+                    total += self.block_cell[blk]
                 size = self._rel(self._cell_lengths())
                 fx, fy = total[0] / size[0], total[1] / size[1]
                 kx, ky = 2.0 * total[2] / size[0] ** 2, 2.0 * total[3] / size[1] ** 2

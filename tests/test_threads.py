@@ -19,10 +19,10 @@ import json, sys
 import numpy as np
 from taichi_dem import Engine, Material, Numerics, measure
 from benchmarks.lattice_clumps import lattice_clumps
-threads, cycles, out = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+threads, cycles, out, boundary = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3], sys.argv[4]
 a, box = lattice_clumps()     # 700 clumps of a2 = 3, 22,400 member disks, in contact
 mat = Material()
-e = Engine(a, box, mat, Numerics(threads=threads, update_every=1))
+e = Engine(a, box, mat, Numerics(threads=threads, update_every=1), boundary=boundary)
 assert not (e.serial_light or e.serial_heavy), "a loop runs serially"
 for wall in range(4):
     e.set_wall_servo(wall, 1e5, max_speed=0.2, approach_factor=5.0)
@@ -39,13 +39,14 @@ print(json.dumps(dict(nd=e.nd, walls=walls, contacts=int(len(measure.pair_contac
 """
 
 
-def _runs(tmp_path, cycles, threads=(1, 2, 3), src=ROOT):
+def _runs(tmp_path, cycles, threads=(1, 2, 3), src=ROOT, boundary="walls"):
     script = tmp_path / "run.py"
     script.write_text(_RUN)
     out, info = {}, {}
     for t in threads:
         path = tmp_path / f"state{t}.npz"
-        run = subprocess.run([sys.executable, str(script), str(t), str(cycles), str(path)],
+        run = subprocess.run([sys.executable, str(script), str(t), str(cycles), str(path),
+                              boundary],
                              capture_output=True, text=True, cwd=src, timeout=900,
                              env={**os.environ, "PYTHONPATH": str(src)})
         assert run.returncode == 0, run.stderr
@@ -68,6 +69,17 @@ def test_clump_scene_is_bit_identical_at_1_2_and_3_threads(tmp_path):
         assert info[t] == info[1]
         for key in out[1]:
             assert np.array_equal(out[1][key], out[t][key]), (t, key)
+
+
+def test_periodic_cell_is_bit_identical_at_1_and_2_threads(tmp_path):
+    """The same clumps in a periodic cell, every face servo-held: the cell's stress
+    sums (by blocks of disks, `periodic_cell._cell_forces`) and the whole state after
+    1,000 cycles are the same bit for bit at 1 and 2 threads."""
+    out, info = _runs(tmp_path, 1000, threads=(1, 2), boundary="periodic")
+    assert info[1]["walls"] == 4 and info[1]["contacts"] > 1000 and info[1]["rebuilds"] > 1
+    assert info[2] == info[1]
+    for key in out[1]:
+        assert np.array_equal(out[1][key], out[2][key]), key
 
 
 def test_wall_sums_are_those_of_the_wall_contacts():
