@@ -89,7 +89,7 @@ def body_state(e):
                  disk_xy=measure.disk_positions(e), disk_r=e.radius.to_numpy(),
                  disk_body=measure.disk_bodies(e), box=np.array(measure.box(e)))
     if e.ellipses:   # the member "disks" are the bounding circles
-        state["semi_axes"] = e.axes.to_numpy()
+        state["semi_axes"] = e.assembly.semi_axes.copy()
     if e.periodic:   # a periodic cell's faces are `box`; its tilt (m)
         state["cell_tilt"] = np.array(measure.tilt(e))
     return state

@@ -5,9 +5,10 @@ Time integration is the central-difference (leapfrog) scheme of PFC: velocities 
 half steps, `v += dt * (F + F_damp) / m; x += dt * v`, then contact forces at the new
 positions. Local non-viscous damping `F_damp = -alpha |F| sign(v)` acts per degree of
 freedom. A scene of disks compiles no clump code and allocates no clump fields
-(`ti.static` branches on `clumped`); a scene of ellipses compiles the contact geometry of
-`ellipse.py` in place of the disks' (`_pair_contact`, `_wall_contact`), each ellipse being
-one "member disk" whose radius is its bounding circle's, the broadphase radius; a
+(`ti.static` branches on `clumped`). The members' geometry is a part of its own
+(`shapes.py`: `Disk`, `Ellipse`), whose contact functions the loops call (`_pair_contact`,
+`_wall_contact`, `shape.orient`), with no branch per shape here: an ellipse is one
+"member disk" whose radius is its bounding circle's, the broadphase radius. A
 frictionless phase compiles no shear history update (`friction` template argument). A
 periodic cell compiles no wall contacts: its faces (`wall_pos`) carry the contacts' stress
 instead (`_cell_sums`), pairs meet at the nearest image (`_image_shift`) and bodies move
@@ -34,14 +35,13 @@ from dataclasses import replace
 import numpy as np
 import taichi as ti
 
-from . import ellipse, periodic, runtime
+from . import periodic, runtime, shapes
 from .contact_law import tangent, cross2, normal_force, tangential_force
-from .faces import LEFT, RIGHT, BOTTOM, TOP, WALL_NAMES  # noqa: F401  (imported from here too)
+from .faces import LEFT, RIGHT, BOTTOM, TOP, WALL_NAMES, INWARD  # noqa: F401  (imported from here too)
 from .neighbors import PairList
 from .periodic_cell import CELL_BLOCK, PeriodicCell
 from .scene import Material, Numerics, SceneError, validate
 
-_INWARD = ((1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0))  # wall normal into the box
 
 
 # Taichi's CPU thread pool costs about 0.1 ms per parallel loop on the 2-core machine
@@ -57,10 +57,6 @@ CYCLES_PER_LAUNCH, UNROLL_MIN_DISKS = 2, 1_000
 # Blocks of the ordered wall force sums on a GPU (a fixed number: the same sums on any
 # device); the CPU sums the wall candidates serially.
 WALL_BLOCKS = 256
-# Newton iterations of the ellipse contact normal (a few suffice: ellipse.py) and its
-# tolerance (rad) by precision
-ELLIPSE_ITERATIONS = 40
-ELLIPSE_TOLERANCE = {"float64": 1e-12, "float32": 2e-6}
 BOUNDARIES = ("walls", "periodic")
 
 
@@ -112,15 +108,16 @@ class Engine(PeriodicCell):
         self.assembly = assembly
         self.clumped = assembly.clumped
         self.ellipses = assembly.semi_axes is not None
-        self.ellipse_tol = ELLIPSE_TOLERANCE[numerics.precision]
+        nb, nd = assembly.n_bodies, assembly.n_disks
+        self.nb, self.nd = nb, nd
+        # the members' geometry, an interchangeable part (`shapes.py`)
+        self.shape = (shapes.Ellipse if self.ellipses else shapes.Disk)(self)
         # float32 disks and clumps: the force loop's lever arms from float32 branch
         # vectors (`_pair_arms`); float64 and ellipses: from the float64 contact point
-        self.local_arms = numerics.precision == "float32" and not self.ellipses
+        self.local_arms = numerics.precision == "float32" and self.shape.local_arms
         self.arm_real = real if self.local_arms else pos
         self.with_scale = self.clumped and numerics.update_every > 0
         self.damped = numerics.damping > 0
-        nb, nd = assembly.n_bodies, assembly.n_disks
-        self.nb, self.nd = nb, nd
         cpu = self.arch == "cpu"
         self.serial_light = cpu and nd < SERIAL_LIGHT
         self.serial_heavy = cpu and nd < SERIAL_HEAVY
@@ -158,10 +155,6 @@ class Engine(PeriodicCell):
             self.rot = ti.Vector.field(2, pos, nb)       # (cos, sin) of the body angle
             self.disk_f = ti.Vector.field(2, real, nd)   # force on each member, N
             self.disk_t = ti.field(real, nd)             # its torque about the body centre, N m
-        if self.ellipses:
-            self.axes = ti.Vector.field(2, real, nb)         # semi-axes A, B, m
-            self.shape_m = ti.Vector.field(3, real, nb)      # M = A^2 u u^T + B^2 v v^T, m^2
-            self.contact_fail = ti.field(ti.i32, 3)          # [failed, grain a, grain b]
         # walls
         self.wall_pos = ti.field(pos, 4)
         self.wall_vel = ti.field(real, 4)
@@ -270,9 +263,8 @@ class Engine(PeriodicCell):
             self.body_count.from_numpy(counts.astype(np.int32))
             self.body_start.from_numpy((np.cumsum(counts) - counts).astype(np.int32))
             self._place_disks()
-        if self.ellipses:
-            self.axes.from_numpy(a.semi_axes.astype(r))
-            self._orient_ellipses()
+        self.shape.load(a)
+        self.shape.orient_all(self)
 
     def _write_params(self):
         m, n = self.material, self.numerics
@@ -333,7 +325,7 @@ class Engine(PeriodicCell):
         slots = slots or self.nd * max(capacity // 2, 1) + 64
         return PairList(self.nd, capacity, slots, self.real, self._cell_size, self._grid_cells,
                         self.with_scale, self.clumped, self.nb, group_capacity,
-                        serial=(self.serial_light, self.serial_heavy), with_normal=self.ellipses,
+                        serial=(self.serial_light, self.serial_heavy), with_normal=self.shape.keeps_normal,
                         pos_real=self.pos_real, periodic=self.periodic)
 
     # ------------------------------------------------------------- neighbours
@@ -455,16 +447,9 @@ class Engine(PeriodicCell):
                 self._update_stiffness(self.pairs)
             self._forces(self.pairs, self.frictional, self.dt_value)
         self._pending = True
-        if self.ellipses and self.contact_fail[0]:
-            self._contact_failed()
-
-    def _contact_failed(self):
-        a, b = self.contact_fail[1], self.contact_fail[2]
-        raise InstabilityError(
-            f"unstable run at cycle {self.cycle}, cause: ellipse contact: the contact normal "
-            f"of grains {a} and {b} did not converge in {ELLIPSE_ITERATIONS} Newton steps "
-            f"(tolerance {self.ellipse_tol:g} rad; overlap far beyond the grains' curvature "
-            f"radius?). Raise material.kn or lower the confining stress.")
+        failure = self.shape.failure(self)
+        if failure:
+            raise InstabilityError(f"unstable run at cycle {self.cycle}, cause: {failure}")
 
     def finish_forces(self):
         """Add the partner sides of the last pair forces to the bodies if still pending."""
@@ -547,8 +532,7 @@ class Engine(PeriodicCell):
                         self._place_disk(i)
                         self._check_moved(pl, i, affine, rate, centre, half, home_map)
                 else:
-                    if ti.static(self.ellipses):
-                        self._orient_ellipse(b)
+                    self.shape.orient(self, b)
                     self._check_moved(pl, b, affine, rate, centre, half, home_map)
         if ti.static(not self.periodic):   # a cell's faces moved in `_update_cell`
             ti.loop_config(serialize=True)
@@ -629,16 +613,6 @@ class Engine(PeriodicCell):
         o = self.offset[i]
         self.p[i] = self.x[b] + ti.Vector([c * o[0] - s * o[1], s * o[0] + c * o[1]])
 
-    @ti.func
-    def _orient_ellipse(self, b):
-        u = self._rel(ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])]))
-        self.shape_m[b] = ellipse.shape_matrix(u, self.axes[b][0], self.axes[b][1])
-
-    @ti.kernel
-    def _orient_ellipses(self):
-        for b in range(self.nb):
-            self._orient_ellipse(b)
-
     @ti.kernel
     def _place_disks(self):
         for b in range(self.nb):
@@ -679,72 +653,26 @@ class Engine(PeriodicCell):
 
     @ti.func
     def _pair_contact(self, i, j, start, shift):
-        """Overlap (m, <= 0: no contact), unit normal from i to j and contact point
-        (float64) of member disks (or ellipses) i and j, j moved by `shift` (its nearest
-        image in a periodic cell, `_image_shift`). Ellipses: `start`, the pair's normal
-        of the last step ((0, 0): none), starts the iteration; a normal that did not
-        converge is flagged in `contact_fail`."""
-        overlap = -1.0
-        n = ti.Vector([1.0, 0.0])
-        c = ti.Vector.zero(self.pos_real, 2)
-        if ti.static(self.ellipses):
-            ok = 1
-            xj = self.x[j] + shift
-            overlap, n, c, ok = ellipse.pair_contact(self.x[i], self.shape_m[i], xj,
-                                                     self.shape_m[j],
-                                                     self.radius[i] + self.radius[j],
-                                                     self.ellipse_tol, ELLIPSE_ITERATIONS, start,
-                                                     self._rel(xj - self.x[i]))
-            if ok == 0:
-                if ti.atomic_max(self.contact_fail[0], 1) == 0:
-                    self.contact_fail[1] = i
-                    self.contact_fail[2] = j
-                overlap = -1.0
-        else:
-            d = ti.Vector([0.0, 0.0])
-            overlap, n, d = self._disk_overlap(i, j, shift)
-            if overlap > 0:
-                c = self._pos(i) + (self.radius[i] - 0.5 * overlap) * n
-        return overlap, n, c
+        """The shape's `pair_contact` (`shapes.py`): overlap (m, <= 0: no contact), unit
+        normal from i to j and contact point (float64) of members i and j, j moved by
+        `shift` (its nearest image in a periodic cell, `_image_shift`); start: the
+        pair's normal of the last step (`_last_normal`)."""
+        return self.shape.pair_contact(self, i, j, start, shift)
 
     @ti.func
     def _last_normal(self, pl: ti.template(), s):
-        """Pair slot s's normal of the last step (ellipses; (0, 0) if none)."""
+        """Pair slot s's normal of the last step (where the shape keeps it; (0, 0) if
+        none)."""
         start = ti.Vector([0.0, 0.0])
-        if ti.static(self.ellipses):
+        if ti.static(self.shape.keeps_normal):
             start = pl.normal[s]
         return start
 
     @ti.func
-    def _disk_overlap(self, i, j, shift):
-        """Overlap (m, <= 0: no contact), unit normal from i to j and branch vector
-        (working precision) of member disks i and j (moved by `shift`)."""
-        overlap = -1.0
-        n = ti.Vector([1.0, 0.0])
-        d = self._rel(self._pos(j) + shift - self._pos(i))
-        reach = self.radius[i] + self.radius[j]
-        dist2 = d.norm_sqr()
-        if dist2 < reach * reach:
-            dist = ti.sqrt(dist2)
-            n = d / dist
-            overlap = reach - dist
-        return overlap, n, d
-
-    @ti.func
     def _wall_contact(self, i, wall: ti.template()):
-        """Overlap (m, <= 0: no contact) and contact point (float64) of member disk (or
-        ellipse) i with `wall`."""
-        n = ti.Vector(_INWARD[wall])
-        p = self._pos(i)
-        overlap = 0.0
-        c = p
-        if ti.static(self.ellipses):
-            u, c = ellipse.wall_contact(p, self.shape_m[i], n, self._wall_gap(p, wall))
-            overlap = self._rel(u)
-        else:
-            overlap = self.radius[i] - self._wall_gap(p, wall)
-            c = p - (self.radius[i] - 0.5 * overlap) * n
-        return overlap, c
+        """The shape's `wall_contact`: overlap (m, <= 0: no contact) and contact point
+        (float64) of member i with `wall`."""
+        return self.shape.wall_contact(self, i, wall)
 
     @ti.func
     def _member_arm(self, i, b):
@@ -770,7 +698,7 @@ class Engine(PeriodicCell):
             aj = ai
         else:
             d = ti.Vector([0.0, 0.0])
-            overlap, n, d = self._disk_overlap(i, j, shift)
+            overlap, n, d = self.shape.overlap(self, i, j, shift)
             if overlap > 0:
                 arm = (self.radius[i] - 0.5 * overlap) * n   # contact point from disk i's centre
                 ai = oi + arm
@@ -787,7 +715,7 @@ class Engine(PeriodicCell):
             overlap, arm = self._wall_contact(i, wall)
         else:
             overlap = self.radius[i] - self._wall_gap(self._pos(i), wall)
-            arm = oi - (self.radius[i] - 0.5 * overlap) * ti.Vector(_INWARD[wall])
+            arm = oi - (self.radius[i] - 0.5 * overlap) * ti.Vector(INWARD[wall])
         return overlap, arm
 
     @ti.kernel
@@ -920,7 +848,7 @@ class Engine(PeriodicCell):
             shift = self._image_shift(pl, s, cell)
             xj = self.x[bj] + shift
             overlap, n, ci, cj = self._pair_arms(i, j, bj, oi, self._last_normal(pl, s), shift)
-            if ti.static(self.ellipses):
+            if ti.static(self.shape.keeps_normal):
                 pl.normal[s] = n if overlap > 0 else ti.Vector([0.0, 0.0])
             force = ti.Vector([0.0, 0.0])
             torque_j = 0.0
@@ -965,7 +893,7 @@ class Engine(PeriodicCell):
             for wall in ti.static(range(4)):
                 overlap, c = self._wall_arm(i, wall, oi)
                 if overlap > 0:
-                    n = ti.Vector(_INWARD[wall])
+                    n = ti.Vector(INWARD[wall])
                     scale = 1.0
                     if ti.static(self.with_scale):
                         scale = self.wall_scale[i, wall]
@@ -1019,14 +947,7 @@ class Engine(PeriodicCell):
     @ti.func
     def _pair_overlap(self, pl: ti.template(), s, i, j):
         """Overlap (m) of pair slot s, member disks (or ellipses) i and j."""
-        u = 0.0
-        shift = self._image_shift(pl, s, self._cell_geometry())
-        if ti.static(self.ellipses):
-            u, _, _ = self._pair_contact(i, j, ti.Vector([0.0, 0.0]), shift)
-        else:
-            u = self.radius[i] + self.radius[j] - \
-                self._rel(self._pos(j) + shift - self._pos(i)).norm()
-        return u
+        return self.shape.pair_overlap(self, i, j, self._image_shift(pl, s, self._cell_geometry()))
 
     @ti.kernel
     def _update_stiffness(self, pl: ti.template()):
@@ -1185,8 +1106,7 @@ class Engine(PeriodicCell):
             self.cell_strain_sum[None] = strain_sum
         if self.clumped:
             self._place_disks()
-        if self.ellipses:
-            self._orient_ellipses()
+        self.shape.orient_all(self)
         capacity = state["pair_partner"].shape[1]
         groups = int(state.get("group_capacity", self.pairs.group_capacity))
         pairs = int(np.sum(state["pair_count"]))

@@ -135,7 +135,7 @@ class PhaseRecorder:
         self.static = dict(disk_r=engine.radius.to_numpy().astype(float),
                            disk_body=measure.disk_bodies(engine), oriented=oriented)
         if engine.ellipses:
-            self.static["semi_axes"] = engine.axes.to_numpy().astype(float)
+            self.static["semi_axes"] = engine.assembly.semi_axes.astype(float)
         return _Recording(key, self.folder, self.video, self.renderer, layout, pvd)
 
     def _add_point(self, rec, engine, cycles, values, targets, test):

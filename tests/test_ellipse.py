@@ -8,7 +8,7 @@ import pytest
 import taichi as ti
 
 from taichi_dem import (Assembly, Engine, Material, Numerics, ellipse, engine as engine_mod,
-                        measure, protocol, runtime)
+                        measure, protocol, runtime, shapes)
 from taichi_dem.engine import InstabilityError
 
 R = 1e-3
@@ -245,7 +245,7 @@ def test_needles_at_10_mpa_converge_or_stop_with_a_clear_message(monkeypatch):
     e = Engine(asm, box, Material(mu=0.3), Numerics())
     with pytest.raises(InstabilityError, match="cause: overlap"):
         protocol.confine(e, 1e7, max_speed=0.5, max_cycles=100_000, force_ratio=1e-2)
-    monkeypatch.setattr(engine_mod, "ELLIPSE_TOLERANCE", {"float64": -1.0})   # never met
+    monkeypatch.setattr(shapes, "ELLIPSE_TOLERANCE", {"float64": -1.0})   # never met
     e = Engine(asm, box, Material(mu=0.3), Numerics())
     e.set_wall_servo(engine_mod.TOP, 1e7, max_speed=0.5)
     with pytest.raises(InstabilityError, match=r"ellipse contact: .*grains \d+ and \d+"):

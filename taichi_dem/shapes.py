@@ -1,0 +1,149 @@
+"""Member shapes as interchangeable parts of the engine (issue 14): what the geometry of
+a member (a single grain, or one disk of a clump) supplies to the loops of `engine.py`,
+which call it and carry no branch per shape.
+
+A shape supplies
+- its fields, allocated by the constructor (`Shape(engine)`) and filled by `load(assembly)`;
+- `orient(e, b)` (`ti.func`): what follows from body b's new angle, and `orient_all(e)`;
+- `pair_contact(e, i, j, start, shift)` (`ti.func`): overlap (m; <= 0: none), the unit
+  normal from i to j and the contact point (float64, m) of members i and j, j moved by
+  `shift` (its nearest image in a periodic cell); `start`: the pair's normal of the last
+  step where the shape `keeps_normal` in the pair list, else unused;
+- `pair_overlap(e, i, j, shift)` (`ti.func`): the overlap alone (Eq. 1's member contacts);
+- `wall_contact(e, i, wall)` (`ti.func`): overlap (m) and contact point with a wall;
+- `local_arms`: True where float32 lever arms may be built from the branch vector
+  (`Engine._pair_arms`: round members, whose contact point lies on the centre line);
+- `failure(e)`: None, or what went wrong in a contact (checked after every launch).
+
+The broadphase radius is the assembly's `radius` (a member's bounding circle); mass and
+inertia come with the assembly (`assembly.py`); drawing with `viz`.
+
+`Disk`: round members (single disks and the member disks of clumps). `Ellipse`: one exact
+ellipse per grain (`ellipse.py`). A new shape (superellipses, polygons) is one more class.
+"""
+import taichi as ti
+
+from . import ellipse
+from .faces import INWARD
+
+# Newton iterations of the ellipse contact normal (a few suffice: ellipse.py) and its
+# tolerance (rad) per precision
+ELLIPSE_ITERATIONS = 40
+ELLIPSE_TOLERANCE = {"float64": 1e-12, "float32": 2e-6}
+
+
+@ti.data_oriented
+class Disk:
+    """Round members of radius `radius` (m)."""
+    keeps_normal = False
+    local_arms = True
+
+    def __init__(self, engine):
+        pass
+
+    def load(self, assembly):
+        pass
+
+    def orient_all(self, e):
+        pass
+
+    @ti.func
+    def orient(self, e: ti.template(), b):
+        pass
+
+    @ti.func
+    def overlap(self, e: ti.template(), i, j, shift):
+        """Overlap (m, <= 0: no contact), unit normal from i to j and branch vector
+        (working precision) of disks i and j (j moved by `shift`)."""
+        overlap = -1.0
+        n = ti.Vector([1.0, 0.0])
+        d = e._rel(e._pos(j) + shift - e._pos(i))
+        reach = e.radius[i] + e.radius[j]
+        dist2 = d.norm_sqr()
+        if dist2 < reach * reach:
+            dist = ti.sqrt(dist2)
+            n = d / dist
+            overlap = reach - dist
+        return overlap, n, d
+
+    @ti.func
+    def pair_contact(self, e: ti.template(), i, j, start, shift):
+        c = ti.Vector.zero(e.pos_real, 2)
+        overlap, n, _ = self.overlap(e, i, j, shift)
+        if overlap > 0:
+            c = e._pos(i) + (e.radius[i] - 0.5 * overlap) * n
+        return overlap, n, c
+
+    @ti.func
+    def pair_overlap(self, e: ti.template(), i, j, shift):
+        return e.radius[i] + e.radius[j] - e._rel(e._pos(j) + shift - e._pos(i)).norm()
+
+    @ti.func
+    def wall_contact(self, e: ti.template(), i, wall: ti.template()):
+        p = e._pos(i)
+        overlap = e.radius[i] - e._wall_gap(p, wall)
+        return overlap, p - (e.radius[i] - 0.5 * overlap) * ti.Vector(INWARD[wall])
+
+    def failure(self, e):
+        return None
+
+
+@ti.data_oriented
+class Ellipse:
+    """Exact ellipses of semi-axes A >= B (m) along their angle; `radius` is A."""
+    keeps_normal = True    # the last normal starts the next step's Newton iteration
+    local_arms = False
+
+    def __init__(self, engine):
+        self.tol = ELLIPSE_TOLERANCE[engine.numerics.precision]
+        self.np_real = engine.np_real
+        self.axes = ti.Vector.field(2, engine.real, engine.nb)      # A, B, m
+        self.shape_m = ti.Vector.field(3, engine.real, engine.nb)   # A^2 u u^T + B^2 v v^T, m^2
+        self.fail = ti.field(ti.i32, 3)                             # [failed, grain a, grain b]
+
+    def load(self, assembly):
+        self.axes.from_numpy(assembly.semi_axes.astype(self.np_real))
+
+    @ti.kernel
+    def orient_all(self, e: ti.template()):
+        for b in range(e.nb):
+            self.orient(e, b)
+
+    @ti.func
+    def orient(self, e: ti.template(), b):
+        u = e._rel(ti.Vector([ti.cos(e.angle[b]), ti.sin(e.angle[b])]))
+        self.shape_m[b] = ellipse.shape_matrix(u, self.axes[b][0], self.axes[b][1])
+
+    @ti.func
+    def pair_contact(self, e: ti.template(), i, j, start, shift):
+        """A normal that did not converge is flagged in `fail` (no force)."""
+        xj = e.x[j] + shift
+        overlap, n, c, ok = ellipse.pair_contact(e.x[i], self.shape_m[i], xj, self.shape_m[j],
+                                                 e.radius[i] + e.radius[j], self.tol,
+                                                 ELLIPSE_ITERATIONS, start, e._rel(xj - e.x[i]))
+        if ok == 0:
+            if ti.atomic_max(self.fail[0], 1) == 0:
+                self.fail[1] = i
+                self.fail[2] = j
+            overlap = -1.0
+        return overlap, n, c
+
+    @ti.func
+    def pair_overlap(self, e: ti.template(), i, j, shift):
+        u, _, _ = self.pair_contact(e, i, j, ti.Vector([0.0, 0.0]), shift)
+        return u
+
+    @ti.func
+    def wall_contact(self, e: ti.template(), i, wall: ti.template()):
+        p = e._pos(i)
+        u, c = ellipse.wall_contact(p, self.shape_m[i], ti.Vector(INWARD[wall]),
+                                    e._wall_gap(p, wall))
+        return e._rel(u), c
+
+    def failure(self, e):
+        if not self.fail[0]:
+            return None
+        return (f"ellipse contact: the contact normal of grains {self.fail[1]} and "
+                f"{self.fail[2]} did not converge in {ELLIPSE_ITERATIONS} Newton steps "
+                f"(tolerance {self.tol:g} rad; overlap far beyond the grains' curvature "
+                f"radius?). Raise material.kn or lower the confining stress.")
