@@ -135,7 +135,7 @@ def clump_templates(scene):
     if g.shape != "clump":
         return None
     n = g.clump_disks if g.clump_disks is not None else default_disks(g.a2)
-    return [make_clump(g.a2, n, f * g.radius) for f, _ in SIZE_MIX]
+    return [make_clump(g.a2, n, f * g.radius, g.clump_reach) for f, _ in SIZE_MIX]
 
 
 def _orientations(case, n, rng):

@@ -25,6 +25,7 @@ _OPTIONS = {
     "grains": ("grains", "n", int),
     "shape": ("grains", "shape", str),
     "clump_disks": ("grains", "clump_disks", int),
+    "clump_reach": ("grains", "clump_reach", float),
     "radius": ("grains", "radius", float),
     "seed": ("protocol", "seed", int),
     "strain": ("protocol", "small_strain", float),

@@ -170,13 +170,13 @@ def _axis_covered(A: float, B: float, n_disks: int, reach: float) -> bool:
     return bool(np.all(overlap >= AXIS_OVERLAP * math.sqrt(A * B)))
 
 
-def _reach_for(A: float, B: float, n_disks: int) -> float | None:
-    """``REACH``, or the smallest larger reach that covers the axis; None if none does."""
-    if _axis_covered(A, B, n_disks, REACH):
-        return REACH
+def _reach_for(A: float, B: float, n_disks: int, reach: float = REACH) -> float | None:
+    """``reach``, or the smallest larger reach that covers the axis; None if none does."""
+    if _axis_covered(A, B, n_disks, reach):
+        return reach
     if not _axis_covered(A, B, n_disks, REACH_MAX):
         return None
-    lo, hi = REACH, REACH_MAX
+    lo, hi = reach, REACH_MAX
     for _ in range(40):
         mid = 0.5 * (lo + hi)
         if _axis_covered(A, B, n_disks, mid):
@@ -464,14 +464,21 @@ class ClumpShape:
         return float(np.max(np.hypot(self.offsets[:, 0], self.offsets[:, 1]) + self.radii))
 
 
-def make_clump(a2: float, n_disks: int | None = None, radius: float = 1.0) -> ClumpShape:
+def make_clump(a2: float, n_disks: int | None = None, radius: float = 1.0,
+               reach: float = REACH) -> ClumpShape:
     """Build the clump of ``n_disks`` disks for an ellipse of shape factor ``a2``, radius ``R``.
 
     ``n_disks`` defaults to :func:`default_disks` (paper Table 1).  It must be even and at
     least :func:`min_disks` ``(a2)``; a ``ValueError`` naming the accepted range is raised
-    otherwise.  Results scale exactly with ``radius``.
+    otherwise.  ``reach`` (``REACH`` .. ``REACH_MAX``, or from 0.5 where it covers the axis):
+    member radius over the largest inscribed radius at its tangent point; larger members
+    leave shallower scallops (smoother grains, ``roughness``) and overlap each other more.
+    Results scale exactly with ``radius``.
     """
     _check_a2(a2)
+    if not 0.5 <= reach <= REACH_MAX:
+        raise ValueError(f"reach = {reach} must be in [0.5, {REACH_MAX}] (members that cross "
+                         f"the major axis, at most REACH_MAX)")
     a2 = float(a2)
     if n_disks is None:
         n_disks = default_disks(a2)
@@ -487,7 +494,7 @@ def make_clump(a2: float, n_disks: int | None = None, radius: float = 1.0) -> Cl
     A, B = semi_axes(a2, radius)
     # the layout is built at R = 1 and scaled, so that results scale exactly with R
     A1, B1 = semi_axes(a2, 1.0)
-    reach = _reach_for(A1, B1, n_disks)
+    reach = _reach_for(A1, B1, n_disks, reach)
     if reach is None:  # pragma: no cover - min_disks guarantees a reach exists
         raise ValueError(f"n_disks = {n_disks} is too few for a2 = {a2}")
     _, centres1, radii1 = _ring(A1, B1, n_disks, reach)

@@ -89,6 +89,8 @@ class Grains:
                        doc="disk, clump (of member disks, Table 1) or ellipse (exact)")
     a2: float = _spec(1.56, 1.0, 10.0, doc="shape factor a^2 (major/minor)")
     clump_disks: int = _spec(None, 2, 512, kind=int, doc="member disks per clump (None: Table 1)")
+    clump_reach: float = _spec(0.55, 0.5, 0.9, doc="clump member radius / largest inscribed "
+                               "radius at its tangent point (larger: shallower scallops)")
     radius: float = _spec(1e-3, 0, open_lo=True, doc="equivalent radius R, m")
     case: int = _spec(1, kind=int, choices=(1, 2, 3), doc="orientation: 1 random, 2 horizontal, 3 vertical")
 

@@ -268,6 +268,27 @@ def test_table1_defaults_and_reported_roughness(a2, n):
     assert s.max_member_radius <= 0.55 * s.radius + 1e-12
 
 
+@pytest.mark.parametrize("reach", [0.55, 0.7, 0.8, 0.9])
+def test_round_clump_roughness_against_the_closed_form(reach):
+    """`reach` (`grains.clump_reach`): N members of radius r = f R on a ring of radius
+    c = (1 - f) R; the deepest scallop point is where neighbours meet, on the bisector at
+    rho = c cos(pi/N) + sqrt(r^2 - c^2 sin^2(pi/N)) from the centre: roughness 1 - rho/R."""
+    n = 12
+    s = make_clump(1.0, n, 1.0, reach)
+    c, r, half = 1.0 - reach, reach, math.pi / n
+    rho = c * math.cos(half) + math.sqrt(r * r - (c * math.sin(half)) ** 2)
+    assert s.reach == reach
+    assert s.roughness == pytest.approx(1.0 - rho, rel=1e-6)
+
+
+def test_clump_reach_is_checked():
+    with pytest.raises(ValueError, match=r"reach = 0.3 must be in \[0.5, 0.9\]"):
+        make_clump(1.0, 12, 1.0, 0.3)
+    from taichi_dem.scene import Scene, SceneError
+    with pytest.raises(SceneError, match="grains.clump_reach"):
+        Scene.from_dict(dict(grains=dict(clump_reach=0.95)))
+
+
 def test_default_disks_between_and_beyond_table():
     assert default_disks(2.0) in (24, 26)
     assert all(n % 2 == 0 for n in (default_disks(x) for x in np.linspace(1.0, 6.0, 26)))
