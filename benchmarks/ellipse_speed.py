@@ -21,10 +21,10 @@ PHASES = ("generation_s", "compaction_s", "replacement_s", "closing_s", "confine
           "E2_test_s", "E1_test_s")
 
 
-def run(shape, grains, a2, case, threads, seed, steps):
+def run(shape, grains, a2, case, threads, seed, steps, serial_loops=False):
     scene = Scene.from_dict(dict(grains=dict(n=grains, shape=shape, a2=a2, case=case),
                                  protocol=dict(seed=seed, full_strain=0.0),
-                                 numerics=dict(threads=threads)))
+                                 numerics=dict(threads=threads, serial_loops=serial_loops)))
     t0 = time.perf_counter()
     sample = biaxial.prepare_sample(scene)
     e = sample.engine
@@ -42,6 +42,7 @@ def run(shape, grains, a2, case, threads, seed, steps):
     e.step(steps)
     rate_s = time.perf_counter() - t1
     return dict(shape=shape, grains=grains, a2=a2, case=case, threads=threads, seed=seed,
+                serial_loops=serial_loops,
                 members=e.nd, dt=e.dt, total_s=total, cycles=sample.cycles, timings=timings,
                 porosity=measure.porosity(sample.engine), grain_contacts=contacts,
                 grain_steps_per_s=e.nb * steps / rate_s, contacts_per_s=contacts * steps / rate_s)
@@ -57,15 +58,18 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=2000, help="cycles of the steady-rate window")
     ap.add_argument("--shapes", nargs="+", default=["ellipse", "clump"])
     ap.add_argument("--json", default=None)
+    ap.add_argument("--serial-loops", action="store_true",
+                    help="numerics.serial_loops for both (every CPU loop serial: one thread's best)")
     args = ap.parse_args(argv)
     rows = []
     for shape in args.shapes:
-        r = run(shape, args.grains, args.a2, args.case, args.threads, args.seed, args.steps)
+        r = run(shape, args.grains, args.a2, args.case, args.threads, args.seed, args.steps,
+                args.serial_loops)
         rows.append(r)
         print(f"{shape}: {r['total_s']:.1f} s, {r['members']} members, dt {r['dt']:.3g} s, "
               f"E1 {r['timings']['E1_MPa']:.1f} MPa, E2 {r['timings']['E2_MPa']:.1f} MPa", flush=True)
     print(f"\n{args.grains} grains, a2 = {args.a2}, case {args.case}, seed {args.seed}, "
-          f"{args.threads} thread(s)\n")
+          f"{args.threads} thread(s){', serial loops' if args.serial_loops else ''}\n")
     print("| | " + " | ".join(r["shape"] for r in rows) + " |")
     print("|---" * (len(rows) + 1) + "|")
     for key in PHASES:

@@ -41,6 +41,7 @@ _OPTIONS = {
     "precision": ("numerics", "precision", str),
     "arch": ("numerics", "arch", str),
     "threads": ("numerics", "threads", int),
+    "serial_loops": ("numerics", "serial_loops", lambda text: _flag(text)),
     "video": ("video", "phases", str),
     "video_every": ("video", "every", int),
     "video_strain": ("video", "every_strain", float),

@@ -119,8 +119,12 @@ class Engine(PeriodicCell):
         self.with_scale = self.clumped and numerics.update_every > 0
         self.damped = numerics.damping > 0
         cpu = self.arch == "cpu"
-        self.serial_light = cpu and nd < SERIAL_LIGHT
-        self.serial_heavy = cpu and nd < SERIAL_HEAVY
+        # numerics.serial_loops: every CPU loop serial (faster on one thread: a parallel
+        # loop still hands its work to the pool's worker and waits for it; a serial loop
+        # is compiled, and rounds, differently, so results then depend on the choice)
+        everything = cpu and numerics.serial_loops
+        self.serial_light = cpu and (nd < SERIAL_LIGHT or everything)
+        self.serial_heavy = cpu and (nd < SERIAL_HEAVY or everything)
         self.cycles_per_launch = numerics.cycles_per_launch or \
             (CYCLES_PER_LAUNCH if nd >= UNROLL_MIN_DISKS else 1)
         box = tuple(float(b) for b in box)

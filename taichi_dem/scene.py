@@ -107,6 +107,11 @@ class Numerics:
     precision: str = _spec("float64", kind=str, choices=PRECISIONS, doc="float64 or float32")
     arch: str = _spec("cpu", kind=str, choices=ARCHES, doc="Taichi arch")
     threads: int = _spec(None, 1, 4096, kind=int, doc="CPU threads (None: all)")
+    serial_loops: bool = _spec(False, kind=bool,
+                               doc="run every CPU loop serially: faster on 1 thread (a parallel "
+                                   "loop still waits on the pool's worker), results differ from a "
+                                   "parallel run at round-off (false: serial below 4,000 / 20,000 "
+                                   "members only, the same at any thread count)")
     cycles_per_launch: int = _spec(None, 1, 16, kind=int,
                                    doc="cycles run by one kernel launch (None: 2 from 1,000 disks, "
                                        "else 1); more runs faster and compiles longer, same results")

@@ -20,10 +20,12 @@ import numpy as np
 from taichi_dem import Engine, Material, Numerics, measure
 from benchmarks.lattice_clumps import lattice_clumps
 threads, cycles, out, boundary = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3], sys.argv[4]
+serial = sys.argv[5] == "serial"
 a, box = lattice_clumps()     # 700 clumps of a2 = 3, 22,400 member disks, in contact
 mat = Material()
-e = Engine(a, box, mat, Numerics(threads=threads, update_every=1), boundary=boundary)
-assert not (e.serial_light or e.serial_heavy), "a loop runs serially"
+e = Engine(a, box, mat, Numerics(threads=threads, update_every=1, serial_loops=serial),
+           boundary=boundary)
+assert (e.serial_light and e.serial_heavy) if serial else not (e.serial_light or e.serial_heavy)
 for wall in range(4):
     e.set_wall_servo(wall, 1e5, max_speed=0.2, approach_factor=5.0)
 walls = 0
@@ -39,14 +41,14 @@ print(json.dumps(dict(nd=e.nd, walls=walls, contacts=int(len(measure.pair_contac
 """
 
 
-def _runs(tmp_path, cycles, threads=(1, 2, 3), src=ROOT, boundary="walls"):
+def _runs(tmp_path, cycles, threads=(1, 2, 3), src=ROOT, boundary="walls", loops="default"):
     script = tmp_path / "run.py"
     script.write_text(_RUN)
     out, info = {}, {}
     for t in threads:
         path = tmp_path / f"state{t}.npz"
         run = subprocess.run([sys.executable, str(script), str(t), str(cycles), str(path),
-                              boundary],
+                              boundary, loops],
                              capture_output=True, text=True, cwd=src, timeout=900,
                              env={**os.environ, "PYTHONPATH": str(src)})
         assert run.returncode == 0, run.stderr
@@ -80,6 +82,21 @@ def test_periodic_cell_is_bit_identical_at_1_and_2_threads(tmp_path):
     assert info[2] == info[1]
     for key in out[1]:
         assert np.array_equal(out[1][key], out[2][key]), key
+
+
+def test_serial_loops_agree_with_parallel_ones_to_round_off(tmp_path):
+    """`numerics.serial_loops` (every CPU loop serial, for one thread) on the same clumps:
+    compiled and rounded differently, so not bit for bit, but after 300 cycles the same
+    contacts and walls, positions within 1e-12 m and wall forces within 1e-9 relative of
+    the parallel run (a loop run twice, or a reduction out of order, would be far off)."""
+    serial, _ = _runs(tmp_path, 300, threads=(1,), loops="serial")
+    (tmp_path / "p").mkdir()
+    parallel, info = _runs(tmp_path / "p", 300, threads=(1,))
+    s, p = serial[1], parallel[1]
+    assert info[1]["contacts"] > 1000
+    assert np.array_equal(s["pair_count"], p["pair_count"])
+    assert np.abs(s["x"] - p["x"]).max() < 1e-12
+    assert np.allclose(s["wall_force"], p["wall_force"], rtol=1e-9, atol=0)
 
 
 def test_wall_sums_are_those_of_the_wall_contacts():
