@@ -21,11 +21,11 @@ import shutil
 import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 from benchmarks.bench_engine import default_phi
 from benchmarks.engine_peer import build_assembly, material
+from benchmarks.rounds import interleaved_rounds
 
 
 def load_variant(src, name, workdir):
@@ -83,17 +83,8 @@ def main(argv=None):
                 e.set_wall_servo(wall, a.servo)
             e.step(100)   # compiles
             engines.append((label, e))
-        import taichi as ti
         steps = a.steps or max(20, 3_000_000 // assembly.n_disks)
-        times = {label: [] for label, _ in engines}
-        for _ in range(a.rounds):
-            for label, e in engines:
-                e.step(2)
-                ti.sync()
-                t0 = time.perf_counter()
-                e.step(steps)
-                ti.sync()
-                times[label].append((time.perf_counter() - t0) / steps)
+        per_engine = interleaved_rounds([e for _, e in engines], a.rounds, steps, warm=2)
     nd = assembly.n_disks
     print(f"\n{a.scene} ({nd:,} disks), {a.threads} threads, {a.precision}, update_every "
           f"{a.update_every}, servo {a.servo:g} Pa, {a.rounds} rounds of {steps} steps")
@@ -101,7 +92,7 @@ def main(argv=None):
           "per-round ratios |")
     print("|---|---|---|---|---|")
     first, base = None, None
-    for label, ts in times.items():
+    for (label, _), ts in zip(engines, per_engine):
         med = nd / statistics.median(ts) / 1e6
         first = first or med
         base = base or ts

@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import time
 
 from benchmarks.bench_engine import default_phi
 from benchmarks.engine_peer import build_assembly, material
+from benchmarks.rounds import interleaved_rounds
 
 
 def scene_assembly(name):
@@ -34,7 +34,6 @@ def scene_assembly(name):
 
 def race(name, rounds, threads, precision="float64"):
     """Per-round seconds per cycle of each boundary on scene `name`."""
-    import taichi as ti
     from taichi_dem.engine import Engine
     from taichi_dem.scene import Numerics
     from taichi_dem.export import grain_contacts
@@ -52,15 +51,8 @@ def race(name, rounds, threads, precision="float64"):
         e.step(max(2000, 40_000_000 // assembly.n_disks))
         engines[boundary] = e
     steps = max(200, 4_000_000 // assembly.n_disks)
-    times = {b: [] for b in engines}
     rebuilds = {b: e.rebuilds for b, e in engines.items()}
-    for _ in range(rounds):
-        for boundary, e in engines.items():
-            ti.sync()
-            t0 = time.perf_counter()
-            e.step(steps)
-            ti.sync()
-            times[boundary].append((time.perf_counter() - t0) / steps)
+    times = dict(zip(engines, interleaved_rounds(list(engines.values()), rounds, steps)))
     rebuilds = {b: e.rebuilds - rebuilds[b] for b, e in engines.items()}
     contacts = {b: len(grain_contacts(e)["a"]) for b, e in engines.items()}
     return assembly.n_disks, steps * rounds, times, rebuilds, contacts

@@ -11,7 +11,8 @@ wakes on another, idle core.
 """
 import argparse
 import statistics
-import time
+
+from benchmarks.rounds import interleaved_rounds
 
 
 def main(argv=None):
@@ -19,7 +20,6 @@ def main(argv=None):
     ap.add_argument("--rounds", type=int, default=10)
     ap.add_argument("--threads", type=int, default=1)
     a = ap.parse_args(argv)
-    import taichi as ti
     from benchmarks.lattice_clumps import lattice_clumps
     from taichi_dem import Engine, Material, Numerics
     assembly, box = lattice_clumps()
@@ -31,14 +31,8 @@ def main(argv=None):
             e.set_wall_servo(wall, 1e5, max_speed=0.2, approach_factor=5.0)
         e.step(500)   # compiles
         engines[serial] = e
-    steps, times = 300, {s: [] for s in engines}
-    for _ in range(a.rounds):
-        for serial, e in engines.items():
-            ti.sync()
-            t0 = time.perf_counter()
-            e.step(steps)
-            ti.sync()
-            times[serial].append((time.perf_counter() - t0) / steps)
+    steps = 300
+    times = dict(zip(engines, interleaved_rounds(list(engines.values()), a.rounds, steps)))
     nd = assembly.n_disks
     ratio = statistics.median(p / s for p, s in zip(times[False], times[True]))
     print(f"{a.threads} thread(s), {nd:,} member disks, {a.rounds} interleaved rounds of {steps} cycles")
