@@ -179,15 +179,15 @@ class Engine(PeriodicCell):
         self.wall_blocks = 1 if cpu else WALL_BLOCKS
         self.block_fn = ti.Vector.field(4, real, self.wall_blocks)
         self.block_k = ti.Vector.field(4, real, self.wall_blocks)
-        self.cell_by_block = False
+        # a periodic cell on a CPU runs its force loop by blocks (`_cell_forces`)
+        self.cell_by_block = cpu and self.periodic
         if self.periodic:
             self.tilt = ti.field(pos, ())             # x offset of the images above, m
             self.cell_rate = ti.Vector.field(3, real, ())   # L_xx, L_yy, L_xy of the cycle, 1/s
             self.cell_field = ti.Vector.field(7, pos, ())   # its affine field (`_affine_field`)
             # the cell when the Verlet references were taken (left, bottom face, Lx, Ly,
-            # tilt; m) and the affine map that carries them with the cell since (`_home_map`)
+            # tilt; m): `_home_map` carries them with the cell since
             self.cell_home = ti.Vector.field(5, pos, ())
-            self.cell_map = ti.Vector.field(5, pos, ())
             # L dt summed since the last rebuild (xx, yy, xy), and the bound it sets on the
             # affine change of a pair's separation per unit separation, |xx| + |yy| + |xy|
             self.cell_strain_sum = ti.Vector.field(3, real, ())
@@ -197,7 +197,6 @@ class Engine(PeriodicCell):
             # over the blocks (`_cell_sums`). On a CPU the force loop runs by blocks of
             # CELL_BLOCK disks and sums as it goes; a GPU keeps each disk's share
             # (`cell_part`) and sums WALL_BLOCKS blocks of them
-            self.cell_by_block = cpu
             self.cell_blocks = -(-nd // CELL_BLOCK) if cpu else WALL_BLOCKS
             self.block_cell = ti.Vector.field(4, real, self.cell_blocks)
             if not cpu:
@@ -385,7 +384,7 @@ class Engine(PeriodicCell):
                 raise InstabilityError(f"unstable run at cycle {self.cycle}, cause: cell: {err}")
             self.cell_strain[None] = 0.0
             self.cell_strain_sum[None] = ti.Vector([0.0, 0.0, 0.0])
-            self.cell_home[None] = ti.Vector([x0, y0, size[0], size[1], tilt])
+            self._set_cell_home()
             self._wrap_bodies()
         pos, body = self._disk_pos_field(), self._body_field()
         while True:
@@ -506,7 +505,7 @@ class Engine(PeriodicCell):
         home_map = ti.Vector.zero(self.pos_real, 5)
         if ti.static(self.periodic):   # the cycle's affine field, and the skin it leaves
             self._update_cell(affine, dt, rate, centre)
-            field, home_map = self.cell_field[None], self.cell_map[None]
+            field, home_map = self.cell_field[None], self._home_map()
             half -= 0.5 * self.cell_strain[None] * ti.static(self._reach)
         ti.loop_config(serialize=self.serial_light)
         for b in range(self.nb):
@@ -1079,6 +1078,7 @@ class Engine(PeriodicCell):
             state["wall_scale"] = self.wall_scale.to_numpy()
         if self.periodic:   # tilt (m), shear rate L_xy (1/s), the strain since the last rebuild
             self._rebase_references(self.pairs)   # the references of now, as with walls
+            self._set_cell_home()
             state["cell"] = np.array([self.tilt[None], self.shear_rate, self.cell_strain[None],
                                       *self.cell_strain_sum[None]])
         count, partner, shear, scale, group, normal = self.pairs.state()
@@ -1121,8 +1121,7 @@ class Engine(PeriodicCell):
                         state.get("pair_scale"), state.get("pair_group"), state.get("pair_normal"))
         self.pairs.reference.from_numpy(state["pair_reference"])
         if self.periodic:   # references of the cell now
-            x0, x1, y0, y1 = (float(v) for v in state["wall_pos"])
-            self.cell_home[None] = ti.Vector([x0, y0, x1 - x0, y1 - y0, float(self.tilt[None])])
+            self._set_cell_home()
             self._find_images(self.pairs)
         self._find_wall_candidates(self.pairs)
         self.cycle, self.time = int(state["cycle"]), float(state["time"])

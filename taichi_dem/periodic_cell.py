@@ -5,7 +5,7 @@ wrap of bodies at rebuilds. `Engine` inherits them; its loops call them in `ti.s
 branches, so a box of walls compiles none of them.
 
 Fields they use (allocated by `Engine` only for a cell): `tilt`, `cell_rate`,
-`cell_field`, `cell_home`, `cell_map`, `cell_strain`, `cell_strain_sum`, `block_cell`
+`cell_field`, `cell_home`, `cell_strain`, `cell_strain_sum`, `block_cell`
 (and `cell_part` on a GPU); the faces are the walls' `wall_pos`, `wall_vel`, `wall_force`,
 `wall_stiffness`.
 """
@@ -38,8 +38,7 @@ class PeriodicCell:
         flags a rebuild once the affine motion may have taken half the skin from a pair
         (`_check_moved`); then the faces move, and the tilt follows L (d tilt / dt =
         L_xx tilt + L_xy Ly) within half a cell length (the same lattice of images: the
-        pairs' image numbers change, so a wrap flags a rebuild); last, the map that
-        carries the Verlet references to the cell now (`cell_map`)."""
+        pairs' image numbers change, so a wrap flags a rebuild)."""
         ti.loop_config(serialize=True)
         for _ in range(1):
             if self.stop[None] == 0:
@@ -62,7 +61,6 @@ class PeriodicCell:
                 if ti.abs(self.tilt[None]) > 0.5 * size[0]:
                     self.tilt[None] -= size[0] if self.tilt[None] > 0 else -size[0]
                     self.moved[None] = 1
-                self.cell_map[None] = self._home_map()   # where the references are now
 
     @ti.func
     def _home_map(self):
@@ -87,16 +85,17 @@ class PeriodicCell:
 
     @ti.kernel
     def _rebase_references(self, pl: ti.template()):
-        """Periodic cell: the Verlet references carried to the cell now, which becomes
-        their home (for a state copy: the references it holds are those of now)."""
+        """Periodic cell: the Verlet references carried to the cell now (for a state
+        copy: the references it holds are those of now; `_set_cell_home` follows)."""
         home_map = self._home_map()
         for i in range(pl.n):
             pl.reference[i] = self._carried(pl.reference[i], home_map)
-        ti.loop_config(serialize=True)
-        for _ in range(1):
-            size = self._cell_lengths()
-            self.cell_home[None] = ti.Vector([self.wall_pos[LEFT], self.wall_pos[BOTTOM],
-                                              size[0], size[1], self.tilt[None]])
+
+    def _set_cell_home(self):
+        """Periodic cell: the cell now becomes the Verlet references' home (at a
+        rebuild, a state load or a rebase of the references)."""
+        x0, x1, y0, y1 = (float(v) for v in self.wall_pos.to_numpy())
+        self.cell_home[None] = ti.Vector([x0, y0, x1 - x0, y1 - y0, float(self.tilt[None])])
 
     @ti.func
     def _cell_lengths(self):
