@@ -48,8 +48,9 @@ def shape_matrix(u, A, B):
 
 
 @ti.func
-def support_derivatives(n, m):
-    """h(n), dh/dphi, d2h/dphi2 of the ellipse of shape matrix m, at the unit normal n."""
+def _support_terms(n, m):
+    """h(n), dh/dphi, d2h/dphi2 of the ellipse of shape matrix m at the unit normal n,
+    1 / h, and M n, M t (t: n turned by +90 deg)."""
     t = _perp(n)
     mn = ti.Vector([m[0] * n[0] + m[1] * n[1], m[1] * n[0] + m[2] * n[1]])
     mt = ti.Vector([m[0] * t[0] + m[1] * t[1], m[1] * t[0] + m[2] * t[1]])
@@ -57,9 +58,74 @@ def support_derivatives(n, m):
     q1 = 2.0 * t.dot(mn)
     q2 = 2.0 * (t.dot(mt) - q)
     h = ti.sqrt(q)
-    h1 = 0.5 * q1 / h
-    h2 = (0.5 * q2 - h1 * h1) / h
+    inv = 1.0 / h
+    h1 = 0.5 * q1 * inv
+    h2 = (0.5 * q2 - h1 * h1) * inv
+    return h, h1, h2, inv, mn, mt, q1, q2
+
+
+@ti.func
+def support_derivatives(n, m):
+    """h(n), dh/dphi, d2h/dphi2 of the ellipse of shape matrix m, at the unit normal n."""
+    h, h1, h2, _, _, _, _, _ = _support_terms(n, m)
     return h, h1, h2
+
+
+@ti.func
+def _turned_support(h, h1, h2, inv, mn, mt, step, half2):
+    """M n' / h(n') (the support point less the centre) at n' = (n + step t)(1 - step^2
+    / 2), by Taylor expansion in `step` from the terms of `_support_terms` at n (terms of
+    step^3 and beyond dropped: round-off for steps below 1e-7 rad)."""
+    e = (step * h1 + half2 * h2) * inv
+    return (mn + step * mt) * ((1.0 - half2) * inv * (1.0 - e + e * e))
+
+
+@ti.func
+def _support_series(h, h1, h2, inv, q1, q2):
+    """Taylor coefficients b_0 .. b_6 of h(n(phi)) in the turn phi (rad) of the normal
+    from n, from `_support_terms` at n. h^2 = q = c + a cos 2phi + b sin 2phi, so each
+    derivative of q past the second is -4 times the one two orders lower: q's
+    coefficients a_k follow from q1 = dq/dphi and q2 = d2q/dphi2, and h = sqrt(q) from
+    the square root's recurrence b_k = (a_k - sum_{0<j<k} b_j b_{k-j}) / (2 b_0)."""
+    a3, a4 = -2.0 / 3.0 * q1, -q2 / 6.0
+    a5, a6 = 2.0 / 15.0 * q1, q2 / 45.0
+    half_inv = 0.5 * inv
+    b1, b2 = h1, 0.5 * h2
+    b3 = (a3 - 2.0 * b1 * b2) * half_inv
+    b4 = (a4 - 2.0 * b1 * b3 - b2 * b2) * half_inv
+    b5 = (a5 - 2.0 * (b1 * b4 + b2 * b3)) * half_inv
+    b6 = (a6 - 2.0 * (b1 * b5 + b2 * b4) - b3 * b3) * half_inv
+    return ti.Vector([h, b1, b2, b3, b4, b5, b6])
+
+
+@ti.func
+def _polynomial(c, x):
+    """sum_k c_k x^k over the 7 coefficients c (Horner)."""
+    p = c[6]
+    for k in ti.static(range(5, -1, -1)):
+        p = c[k] + x * p
+    return p
+
+
+@ti.func
+def _series_minimum(series_a, series_b, dn, dt, step, inv_f2):
+    """The minimum of f from the series of h_a and h_b (`_support_series`) and that of
+    D.n(phi) (dn = D.n, dt = D.t at n): f'(phi) = 0 on the degree-6 polynomial, solved by
+    fixed-point steps phi <- step - phi^2 (r_3 + phi (r_4 + ...)), r_k = k c_k / f''(0),
+    from the Newton step `step` (inv_f2 = 1 / f''(0)). No division: each step gains a
+    factor 2 r_3 phi (below 1e-2 for the steps of `_newton`), three leave below 1e-13 rad.
+    Returns (phi, f, change): the turn (rad), the depth (m) and the last step's change of
+    phi (rad), the error's measure."""
+    c = series_a + series_b - ti.Vector([dn, dt, -dn / 2.0, -dt / 6.0, dn / 24.0,
+                                         dt / 120.0, -dn / 720.0])
+    r3, r4 = 3.0 * c[3] * inv_f2, 4.0 * c[4] * inv_f2
+    r5, r6 = 5.0 * c[5] * inv_f2, 6.0 * c[6] * inv_f2
+    phi, change = step, 0.0
+    for _ in ti.static(range(3)):
+        last = phi
+        phi = step - phi * phi * (r3 + phi * (r4 + phi * (r5 + phi * r6)))
+        change = ti.abs(phi - last)
+    return phi, _polynomial(c, phi), change
 
 
 @ti.func
@@ -67,6 +133,7 @@ def support_point(x, n, m):
     """s(n) = x + M n / h(n): the point of the ellipse (centre x, shape matrix m) farthest along n."""
     mn = ti.Vector([m[0] * n[0] + m[1] * n[1], m[1] * n[0] + m[2] * n[1]])
     return x + mn / ti.sqrt(n.dot(mn))
+
 
 
 @ti.func
@@ -117,39 +184,83 @@ def perram_wertheim(d, ma, mb, tol, lam0=0.5):
 
 
 @ti.func
-def _support(n, m):
-    """h(n) = sqrt(n^T M n), m."""
-    return ti.sqrt(n[0] * (m[0] * n[0] + m[1] * n[1]) + n[1] * (m[1] * n[0] + m[2] * n[1]))
+def _quadratic(w, m):
+    """w^T M w (h(w)^2 for a unit w), m^2 times w's units squared."""
+    return w[0] * (m[0] * w[0] + m[1] * w[1]) + w[1] * (m[1] * w[0] + m[2] * w[1])
 
 
 @ti.func
-def _newton(d, ma, mb, n0, tol, max_iter: ti.template()):
-    """Plain Newton steps on f'(phi) = 0 from n0, each turning n by -f'/f'' (n <- unit(n +
-    step t)); gives up (converged 0) where f is not convex or a step exceeds 0.25 rad.
-    Convergence is quadratic, so a step below 0.1 sqrt(tol) is the last one: the error
-    it leaves is of the order of its square. Returns (f, n, converged)."""
+def _apart_along(d, ma, mb, w):
+    """Whether the axis w (any length) separates the ellipses: h_a(w) + h_b(w) < D.w
+    (both sides scale with |w|), squared twice so that no root is taken:
+    s = D.w > 0, r = s^2 - q_a - q_b > 0 and 4 q_a q_b < r^2 (q = w^T M w)."""
+    s = d.dot(w)
+    qa, qb = _quadratic(w, ma), _quadratic(w, mb)
+    r = s * s - qa - qb
+    return s > 0 and r > 0 and 4.0 * qa * qb < r * r
+
+
+@ti.func
+def _newton(d, ma, mb, n0, tol, max_iter: ti.template(), series_step):
+    """Newton steps on f'(phi) = 0 from n0, each turning n by -f'/f'' (n <- unit(n + step
+    t)); gives up (converged 0) where f is not convex or a step exceeds 0.25 rad. A step
+    below `series_step` (rad) is the last (if the series' own steps converge to `tol`):
+    the minimum is then that of f's Taylor
+    polynomial of degree 6 about n (`_series_minimum`), whose terms cost no root and no
+    division beyond those at n, and the normal, the depth and the support points follow
+    from it (`shapes.SERIES_FRACTION`: the series converge within a turn 500 times
+    larger, so the terms left out are round-off). Below 0.1 sqrt(tol) the second-order terms suffice
+    (the step's error is of the order of its square: the depth f + f' step / 2, the normal
+    (n + step t)(1 - step^2 / 2), `_turned_support`), and a step below `tol` leaves n as
+    it is. A contact followed from the last cycle's normal turns by 1e-12 - 1e-4 rad: one
+    evaluation at n.
+    Returns (f, n, sa, sb, converged): sa = s_a(n) - x_a, sb = x_b - s_b(-n)."""
     n = n0
     f = FAILED
+    sa = ti.Vector([0.0, 0.0])
+    sb = ti.Vector([0.0, 0.0])
     ok = 0
     last = 0.1 * ti.sqrt(tol)
     for _ in range(max_iter):
-        ha, ha1, ha2 = support_derivatives(n, ma)
-        hb, hb1, hb2 = support_derivatives(n, mb)
+        ha, ha1, ha2, ia, mna, mta, qa1, qa2 = _support_terms(n, ma)
+        hb, hb1, hb2, ib, mnb, mtb, qb1, qb2 = _support_terms(n, mb)
         t = _perp(n)
-        f1 = ha1 + hb1 - d.dot(t)
+        dt = d.dot(t)
+        f1 = ha1 + hb1 - dt
         f2 = ha2 + hb2 + d.dot(n)
         if not (f2 > 0 and ti.abs(f1) < 0.25 * f2):
             break
-        step = -f1 / f2
-        if ti.abs(step) <= last:
-            if ti.abs(step) > tol:
-                n = (n + step * t).normalized()
-                ha, hb = _support(n, ma), _support(n, mb)
+        inv_f2 = 1.0 / f2
+        step = -f1 * inv_f2
+        if ti.abs(step) <= tol:
             f = ha + hb - d.dot(n)
+            sa, sb = mna * ia, mnb * ib
             ok = 1
             break
+        if ti.abs(step) <= last:
+            half2 = 0.5 * step * step
+            f = ha + hb - d.dot(n) + 0.5 * f1 * step
+            sa = _turned_support(ha, ha1, ha2, ia, mna, mta, step, half2)
+            sb = _turned_support(hb, hb1, hb2, ib, mnb, mtb, step, half2)
+            n = (n + step * t) * (1.0 - half2)
+            ok = 1
+            break
+        if ti.abs(step) <= series_step:
+            series_a = _support_series(ha, ha1, ha2, ia, qa1, qa2)
+            series_b = _support_series(hb, hb1, hb2, ib, qb1, qb2)
+            phi, fs, change = _series_minimum(series_a, series_b, d.dot(n), dt, step, inv_f2)
+            if change <= tol:   # else (a tolerance below round-off) whole steps go on
+                f = fs
+                p2 = phi * phi
+                cos_p = 1.0 - p2 * (0.5 - p2 / 24.0)   # |phi| < 1e-3: next terms < 1e-21
+                sin_p = phi * (1.0 - p2 * (1.0 / 6.0 - p2 / 120.0))
+                sa = (cos_p * mna + sin_p * mta) / _polynomial(series_a, phi)
+                sb = (cos_p * mnb + sin_p * mtb) / _polynomial(series_b, phi)
+                n = cos_p * n + sin_p * t
+                ok = 1
+                break
         n = (n + step * t).normalized()
-    return f, n, ok
+    return f, n, sa, sb, ok
 
 
 @ti.func
@@ -192,20 +303,22 @@ def _bracketed(d, ma, mb, n0, tol, max_iter: ti.template()):
 
 
 @ti.func
-def common_normal(d, ma, mb, n0, tol, max_iter: ti.template()):
+def common_normal(d, ma, mb, n0, tol, max_iter: ti.template(), series_step=0.0):
     """Minimise f(n) = h_a(n) + h_b(n) - D.n from the unit normal n0: Newton's method
     (a few steps from a good start), else the bracketed search of `_bracketed`.
+    series_step: `_newton`'s (0: whole steps only).
 
     Returns (f, n, converged): the overlap (m, negative: the pair is apart) at the normal
     n where the step fell below `tol` rad, and 1 (0 and FAILED if it never did)."""
-    f, n, ok = _newton(d, ma, mb, n0, tol, 8)
+    f, n, _, _, ok = _newton(d, ma, mb, n0, tol, 8, series_step)
     if ok == 0:
         f, n, ok = _bracketed(d, ma, mb, n0, tol, max_iter)
     return f, n, ok
 
 
 @ti.func
-def pair_contact(xa, ma, xb, mb, reach, tol, max_iter: ti.template(), start, d):
+def pair_contact(xa, ma, xb, mb, reach, tol, max_iter: ti.template(), start, d,
+                 series_step):
     """Contact of ellipses a and b (centres x, shape matrices m; reach: A_a + A_b, m).
 
     d: xb - xa in the type of the contact arithmetic (the engine's centres are float64
@@ -226,25 +339,49 @@ def pair_contact(xa, ma, xb, mb, reach, tol, max_iter: ti.template(), start, d):
     dist2 = d.norm_sqr()
     warm = 0
     if start.norm_sqr() > 0.5 and dist2 < reach * reach:
-        f, nn, conv = _newton(d, ma, mb, start, tol, 8)
+        f, nn, sa, sb, conv = _newton(d, ma, mb, start, tol, 8, series_step)
         if conv == 1:
             warm = 1
             n = nn
             if f > 0:
                 overlap = f
-    if warm == 0 and dist2 < reach * reach:
-        line = d / ti.sqrt(dist2)
-        ha, hb = _support(line, ma), _support(line, mb)
-        if ha + hb > d.dot(line):
-            s, n0 = perram_wertheim(d, ma, mb, tol, ha / (ha + hb))
-            if s < 1.0:
-                f, nn, conv = common_normal(d, ma, mb, n0, tol, max_iter)
-                ok = conv
-                n = nn
-                overlap = ti.max(f, 0.0)
-    if overlap >= 0:
-        c = 0.5 * (support_point(xa, n, ma) + support_point(xb, -n, mb))
+                c = 0.5 * ((xa + sa) + (xb - sb))
+    if warm == 0 and dist2 < reach * reach and not _apart_along(d, ma, mb, d):
+        ha, hb = ti.sqrt(_quadratic(d, ma)), ti.sqrt(_quadratic(d, mb))
+        s, n0 = perram_wertheim(d, ma, mb, tol, ha / (ha + hb))
+        if s < 1.0:
+            f, nn, conv = common_normal(d, ma, mb, n0, tol, max_iter, series_step)
+            ok = conv
+            n = nn
+            overlap = ti.max(f, 0.0)
+            c = 0.5 * (support_point(xa, n, ma) + support_point(xb, -n, mb))
     return overlap, n, c, ok
+
+
+@ti.func
+def _gap_along(d, ma, mb, w):
+    """-f(w) = D.w - h_a(w) - h_b(w) for a unit w: the gap along w (m; < 0: no gap)."""
+    return d.dot(w) - ti.sqrt(_quadratic(w, ma)) - ti.sqrt(_quadratic(w, mb))
+
+
+@ti.func
+def within(d, ma, mb, margin, tol):
+    """0 if the ellipses (centre b - centre a: d; shape matrices ma, mb) are apart by more
+    than `margin` (m) along the centre line or along the Perram-Wertheim normal (the
+    common normal of the ellipses scaled until they touch, a separating axis when they
+    are apart); 1 otherwise (the pair list's test: the pair may touch soon)."""
+    keep = 1
+    dist2 = d.norm_sqr()
+    if dist2 > 0:
+        line = d / ti.sqrt(dist2)
+        if _gap_along(d, ma, mb, line) > margin:
+            keep = 0
+        else:
+            ha, hb = ti.sqrt(_quadratic(line, ma)), ti.sqrt(_quadratic(line, mb))
+            _, w = perram_wertheim(d, ma, mb, tol, ha / (ha + hb))
+            if _gap_along(d, ma, mb, w) > margin:
+                keep = 0
+    return keep
 
 
 @ti.func

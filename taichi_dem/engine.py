@@ -41,6 +41,7 @@ from .faces import LEFT, RIGHT, BOTTOM, TOP, WALL_NAMES, INWARD  # noqa: F401  (
 from .neighbors import PairList
 from .periodic_cell import CELL_BLOCK, PeriodicCell
 from .scene import Material, Numerics, SceneError, validate
+from .sincos import sincos
 
 
 
@@ -110,6 +111,7 @@ class Engine(PeriodicCell):
         self.ellipses = assembly.semi_axes is not None
         nb, nd = assembly.n_bodies, assembly.n_disks
         self.nb, self.nd = nb, nd
+        self.skin = numerics.skin * float(assembly.disk_radius.min())   # Verlet skin, m
         # the members' geometry, an interchangeable part (`shapes.py`)
         self.shape = (shapes.Ellipse if self.ellipses else shapes.Disk)(self)
         # float32 disks and clumps: the force loop's lever arms from float32 branch
@@ -220,7 +222,6 @@ class Engine(PeriodicCell):
         self.shear_rate = 0.0      # periodic cell: L_xy, 1/s
         self._affine_shrink = 0.0  # affine strain since the last rebuild
         rmax = float(assembly.disk_radius.max())
-        self.skin = numerics.skin * float(assembly.disk_radius.min())
         self._reach = 2 * rmax + self.skin
         # a wall that moved this far since the candidates were found forces a rebuild
         self.wall_margin = 2 * rmax
@@ -389,7 +390,7 @@ class Engine(PeriodicCell):
         pos, body = self._disk_pos_field(), self._body_field()
         while True:
             pl = self.pairs
-            pl.build(pos, self.radius, body, origin, self.skin, cell, used)
+            pl.build(pos, self.radius, body, origin, self.skin, cell, used, self.shape)
             if self.with_scale and not pl.overflow[None]:
                 pl.build_groups(self.body, self.body_start, self.body_count)
             if not pl.overflow[None]:
@@ -402,6 +403,7 @@ class Engine(PeriodicCell):
             self.pairs = self._new_pairs(capacity, groups, slots)
             self.pairs.load(*old)
         self.pairs.commit(pos)
+        self.shape.commit(self)
         self._find_wall_candidates(self.pairs)
         self.rebuilds += 1
         if self._affine_shrink:
@@ -530,7 +532,8 @@ class Engine(PeriodicCell):
                 self.w[b] += dt * torque / self.inertia[b]
                 self.angle[b] += dt * self.w[b]
                 if ti.static(self.clumped):
-                    self.rot[b] = ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])])
+                    sin_a, cos_a = sincos(self.angle[b])
+                    self.rot[b] = ti.Vector([cos_a, sin_a])
                     for i in range(self.body_start[b], self.body_start[b] + self.body_count[b]):
                         self._place_disk(i)
                         self._check_moved(pl, i, affine, rate, centre, half, home_map)
@@ -619,7 +622,8 @@ class Engine(PeriodicCell):
     @ti.kernel
     def _place_disks(self):
         for b in range(self.nb):
-            self.rot[b] = ti.Vector([ti.cos(self.angle[b]), ti.sin(self.angle[b])])
+            sin_a, cos_a = sincos(self.angle[b])
+            self.rot[b] = ti.Vector([cos_a, sin_a])
         for i in range(self.nd):
             self._place_disk(i)
 
@@ -1086,6 +1090,7 @@ class Engine(PeriodicCell):
                      pair_reference=self.pairs.reference.to_numpy())
         if normal is not None:
             state["pair_normal"] = normal
+        state.update(self.shape.get_state())
         if scale is not None:
             state["pair_scale"] = scale
             state["pair_group"] = group
@@ -1120,6 +1125,7 @@ class Engine(PeriodicCell):
         self.pairs.load(state["pair_count"], state["pair_partner"], state["pair_shear"],
                         state.get("pair_scale"), state.get("pair_group"), state.get("pair_normal"))
         self.pairs.reference.from_numpy(state["pair_reference"])
+        self.shape.set_state(self, state)
         if self.periodic:   # references of the cell now
             self._set_cell_home()
             self._find_images(self.pairs)

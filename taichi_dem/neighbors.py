@@ -129,8 +129,9 @@ class PairList:
     @ti.kernel
     def build(self, pos: ti.template(), radius: ti.template(), body: ti.template(),
               origin: ti.types.vector(2, float), skin: float, cell: ti.types.vector(3, float),
-              used: ti.types.vector(2, ti.i32)):
-        """Bin disks, find pairs closer than r_i + r_j + skin, carry history. No commit.
+              used: ti.types.vector(2, ti.i32), shape: ti.template()):
+        """Bin disks, find pairs closer than r_i + r_j + skin (and that the member shape
+        `shape` lists, if it `tightens_list`: `shapes.py`), carry history. No commit.
         cell, used: the periodic cell (Lx, Ly, tilt) and its grid (`_cell`; unused with walls)."""
         nx, ny = ti.static(self.cells)
         ti.loop_config(serialize=self.serial_light)
@@ -184,6 +185,17 @@ class PairList:
                                 m += 1
             ti.atomic_max(self.most[None], m)
             m = ti.min(m, self.capacity)
+            if ti.static(shape.tightens_list):   # the shape's own test, once per candidate
+                k = 0
+                for a in range(m):
+                    j = self.new_partner[i, a]
+                    d, _ = self._separation(pos[j] - pos[i], cell)
+                    if shape.lists(i, j, d):
+                        self.new_partner[i, k] = j
+                        if ti.static(self.periodic):
+                            self.new_image[i, k] = self.new_image[i, a]
+                        k += 1
+                m = k
             self.new_count[i] = m
             # sorted by partner index: a deterministic order for the force sums
             if ti.static(self.periodic):   # each partner's image travels with it

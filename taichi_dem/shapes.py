@@ -13,7 +13,12 @@ A shape supplies
 - `wall_contact(e, i, wall)` (`ti.func`): overlap (m) and contact point with a wall;
 - `local_arms`: True where float32 lever arms may be built from the branch vector
   (`Engine._pair_arms`: round members, whose contact point lies on the centre line);
-- `failure(e)`: None, or what went wrong in a contact (checked after every launch).
+- `failure(e)`: None, or what went wrong in a contact (checked after every launch);
+- `tightens_list`: whether the pair list asks `lists(i, j, d)` (`ti.func`: keep members i
+  and j, d: j's centre less i's, m) of the pairs the grid found closer than their
+  bounding circles plus the skin; `commit(e)` after each rebuild, `get_state()` and
+  `set_state(e, state)`: what the shape adds to the list's reference (a dict of arrays
+  for the engine's state).
 
 The broadphase radius is the assembly's `radius` (a member's bounding circle); mass and
 inertia come with the assembly (`assembly.py`); drawing with `viz`.
@@ -21,15 +26,40 @@ inertia come with the assembly (`assembly.py`); drawing with `viz`.
 `Disk`: round members (single disks and the member disks of clumps). `Ellipse`: one exact
 ellipse per grain (`ellipse.py`). A new shape (superellipses, polygons) is one more class.
 """
+import numpy as np
 import taichi as ti
 
 from . import ellipse
+from .sincos import sincos
 from .faces import INWARD
 
 # Newton iterations of the ellipse contact normal (a few suffice: ellipse.py) and its
 # tolerance (rad) per precision
 ELLIPSE_ITERATIONS = 40
 ELLIPSE_TOLERANCE = {"float64": 1e-12, "float32": 2e-6}
+# The last Newton step of the contact normal is taken on the Taylor series of f
+# (`ellipse._newton`) where it turns the normal by less than this fraction of the
+# series' radius of convergence (its seventh term is then (2e-3)^7 ~ 1e-19 of the
+# first), and by at most 1e-3 rad (the series of the turn's cos and sin).
+SERIES_FRACTION, SERIES_TURN = 2e-3, 1e-3
+# The pair list of ellipses keeps the pairs whose exact gap is below (1 + 2 LIST_TURN)
+# skins: each centre may move half a skin before a rebuild (the translation test) and
+# each ellipse turn until its support function changed by LIST_TURN skins, i.e. by
+# LIST_TURN skin / (A - B) rad (|dh/dtheta| <= A - B).
+LIST_TURN = 0.25
+
+
+def series_radius(A, B):
+    """The smallest radius of convergence (rad) of the support function's Taylor series
+    in the normal's angle over ellipses of semi-axes A >= B (arrays, m): h^2 = (A^2 +
+    B^2) / 2 + (A^2 - B^2) / 2 cos 2psi vanishes at Im(psi) = acosh((A^2 + B^2) / (A^2 -
+    B^2)) / 2, nearest where the normal is along the minor axis. inf for circles."""
+    A, B = np.asarray(A, float), np.asarray(B, float)
+    flat = A > B
+    if not flat.any():
+        return np.inf
+    a2, b2 = A[flat] ** 2, B[flat] ** 2
+    return float(0.5 * np.arccosh((a2 + b2) / (a2 - b2)).min())
 
 
 @ti.data_oriented
@@ -37,6 +67,7 @@ class Disk:
     """Round members of radius `radius` (m)."""
     keeps_normal = False
     local_arms = True
+    tightens_list = False   # the grid's test is exact for round members
 
     def __init__(self, engine):
         pass
@@ -87,22 +118,42 @@ class Disk:
     def failure(self, e):
         return None
 
+    def commit(self, e):
+        pass
+
+    def get_state(self):
+        return {}
+
+    def set_state(self, e, state):
+        pass
+
 
 @ti.data_oriented
 class Ellipse:
     """Exact ellipses of semi-axes A >= B (m) along their angle; `radius` is A."""
     keeps_normal = True    # the last normal starts the next step's Newton iteration
     local_arms = False
+    tightens_list = True   # pairs within `margin` of touching, not of the bounding circles
 
     def __init__(self, engine):
         self.tol = ELLIPSE_TOLERANCE[engine.numerics.precision]
-        self.np_real = engine.np_real
+        self.real, self.np_real = engine.real, engine.np_real
         self.axes = ti.Vector.field(2, engine.real, engine.nb)      # A, B, m
         self.shape_m = ti.Vector.field(3, engine.real, engine.nb)   # A^2 u u^T + B^2 v v^T, m^2
         self.fail = ti.field(ti.i32, 3)                             # [failed, grain a, grain b]
+        axes = engine.assembly.semi_axes
+        self.margin = (1.0 + 2.0 * LIST_TURN) * engine.skin   # the list's gap, m
+        self.angle_ref = ti.field(engine.pos_real, engine.nb)    # angles at the rebuild, rad
+        self.turn_limit = ti.field(engine.real, engine.nb)       # turn forcing one, rad
+        flat = np.maximum(axes[:, 0] - axes[:, 1], 1e-9 * axes[:, 0])
+        self._turn_limit = LIST_TURN * engine.skin / flat
+        # turn (rad) below which Newton's last step is taken on the series (a constant
+        # of the compiled loops)
+        self.series_step = min(SERIES_TURN, SERIES_FRACTION * series_radius(axes[:, 0], axes[:, 1]))
 
     def load(self, assembly):
         self.axes.from_numpy(assembly.semi_axes.astype(self.np_real))
+        self.turn_limit.from_numpy(self._turn_limit.astype(self.np_real))
 
     @ti.kernel
     def orient_all(self, e: ti.template()):
@@ -111,8 +162,11 @@ class Ellipse:
 
     @ti.func
     def orient(self, e: ti.template(), b):
-        u = e._rel(ti.Vector([ti.cos(e.angle[b]), ti.sin(e.angle[b])]))
+        sin_a, cos_a = sincos(e.angle[b])
+        u = e._rel(ti.Vector([cos_a, sin_a]))
         self.shape_m[b] = ellipse.shape_matrix(u, self.axes[b][0], self.axes[b][1])
+        if ti.abs(e._rel(e.angle[b] - self.angle_ref[b])) > self.turn_limit[b]:
+            e.moved[None] = 1   # the pair list no longer holds every pair that may touch
 
     @ti.func
     def pair_contact(self, e: ti.template(), i, j, start, shift):
@@ -120,7 +174,8 @@ class Ellipse:
         xj = e.x[j] + shift
         overlap, n, c, ok = ellipse.pair_contact(e.x[i], self.shape_m[i], xj, self.shape_m[j],
                                                  e.radius[i] + e.radius[j], self.tol,
-                                                 ELLIPSE_ITERATIONS, start, e._rel(xj - e.x[i]))
+                                                 ELLIPSE_ITERATIONS, start, e._rel(xj - e.x[i]),
+                                                 self.series_step)
         if ok == 0:
             if ti.atomic_max(self.fail[0], 1) == 0:
                 self.fail[1] = i
@@ -139,6 +194,29 @@ class Ellipse:
         u, c = ellipse.wall_contact(p, self.shape_m[i], ti.Vector(INWARD[wall]),
                                     e._wall_gap(p, wall))
         return e._rel(u), c
+
+    @ti.func
+    def lists(self, i, j, d):
+        """Pairs closer than `margin` (`ellipse.within`)."""
+        return ellipse.within(ti.cast(d, self.real), self.shape_m[i], self.shape_m[j],
+                              self.margin, self.tol)
+
+    @ti.kernel
+    def commit(self, e: ti.template()):
+        for b in range(e.nb):
+            self.angle_ref[b] = e.angle[b]
+
+    def get_state(self):
+        return {"pair_reference_angle": self.angle_ref.to_numpy()}
+
+    def set_state(self, e, state):
+        """The list's reference angles; a state without them (saved before the list
+        was cut to the ellipses' gap) carries a list of the bounding circles, which no
+        turn invalidates: its reference is taken now."""
+        if "pair_reference_angle" in state:
+            self.angle_ref.from_numpy(state["pair_reference_angle"])
+        else:
+            self.commit(e)
 
     def failure(self, e):
         if not self.fail[0]:

@@ -34,7 +34,7 @@ def depth_along(xa, ta, axa, xb, tb, axb, n):
 @ti.kernel
 def _geometry(xa: ti.types.ndarray(), ta: ti.types.ndarray(), axa: ti.types.ndarray(),
               xb: ti.types.ndarray(), tb: ti.types.ndarray(), axb: ti.types.ndarray(),
-              out: ti.types.ndarray()):
+              out: ti.types.ndarray(), series_step: float):
     """Per pair: signed overlap of the common normal (from the Perram-Wertheim start),
     its normal, converged flag, PW's S and the force loop's overlap and contact point."""
     for k in range(xa.shape[0]):
@@ -45,7 +45,7 @@ def _geometry(xa: ti.types.ndarray(), ta: ti.types.ndarray(), axa: ti.types.ndar
         s, n0 = ellipse.perram_wertheim(pb - pa, ma, mb, 1e-12)
         f, n, ok = ellipse.common_normal(pb - pa, ma, mb, n0, 1e-12, 40)
         u, _, c, _ = ellipse.pair_contact(pa, ma, pb, mb, axa[k, 0] + axb[k, 0], 1e-12, 40,
-                                          ti.Vector([0.0, 0.0]), pb - pa)
+                                          ti.Vector([0.0, 0.0]), pb - pa, series_step)
         out[k, 0], out[k, 1], out[k, 2], out[k, 3] = f, n[0], n[1], ok
         out[k, 4], out[k, 5], out[k, 6], out[k, 7] = s, u, c[0], c[1]
 
@@ -54,8 +54,33 @@ def geometry(xa, ta, axa, xb, tb, axb):
     if runtime.current() is None or runtime.current()[1] != "float64":
         runtime.init("cpu", "float64")
     out = np.zeros((len(xa), 8))
-    _geometry(*(np.ascontiguousarray(a, float) for a in (xa, ta, axa, xb, tb, axb)), out)
+    _geometry(*(np.ascontiguousarray(a, float) for a in (xa, ta, axa, xb, tb, axb)), out,
+              series_step(axa, axb))
     return out
+
+
+def series_step(axa, axb):
+    """The engine's turn below which Newton's last step is taken on the series."""
+    axes = np.concatenate([axa, axb])
+    return min(shapes.SERIES_TURN,
+               shapes.SERIES_FRACTION * shapes.series_radius(axes[:, 0], axes[:, 1]))
+
+
+@ti.kernel
+def _followed(xa: ti.types.ndarray(), ta: ti.types.ndarray(), axa: ti.types.ndarray(),
+              xb: ti.types.ndarray(), tb: ti.types.ndarray(), axb: ti.types.ndarray(),
+              start: ti.types.ndarray(), out: ti.types.ndarray(), series_step: float):
+    """Per pair: the force loop's overlap, normal and contact point from the normal
+    `start` of a last cycle."""
+    for k in range(xa.shape[0]):
+        ma = ellipse.shape_matrix(ti.Vector([ti.cos(ta[k]), ti.sin(ta[k])]), axa[k, 0], axa[k, 1])
+        mb = ellipse.shape_matrix(ti.Vector([ti.cos(tb[k]), ti.sin(tb[k])]), axb[k, 0], axb[k, 1])
+        pa = ti.Vector([xa[k, 0], xa[k, 1]])
+        pb = ti.Vector([xb[k, 0], xb[k, 1]])
+        u, n, c, ok = ellipse.pair_contact(pa, ma, pb, mb, axa[k, 0] + axb[k, 0], 1e-12, 40,
+                                           ti.Vector([start[k, 0], start[k, 1]]), pb - pa,
+                                           series_step)
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3], out[k, 4], out[k, 5] = u, n[0], n[1], c[0], c[1], ok
 
 
 def random_touching(n, rng, a2_max=10.0):
@@ -93,6 +118,33 @@ def test_touching_pairs_have_zero_depth_and_pushed_pairs_their_push():
     assert np.allclose(swap[:, 5], out[:, 5], rtol=0, atol=1e-13 * R)   # round-off of h ~ R
     assert np.allclose(swap[:, 1:3], -out[:, 1:3], atol=1e-9)
     assert np.allclose(swap[:, 6:8], out[:, 6:8], atol=1e-12 * R)
+
+
+def test_a_contact_followed_from_a_turned_normal_lands_on_the_common_normal():
+    """The force loop's step from the last cycle's normal, turned from the true one by
+    1e-9 to 1e-3 rad (whole Newton steps, the series step of `ellipse._newton`, or both),
+    a2 up to 10: depth, normal and contact point those of the cold search (Perram-Wertheim
+    and whole Newton steps to 1e-12 rad), to round-off."""
+    rng = np.random.default_rng(11)
+    xa, ta, axa, xb, tb, axb, nrm = random_touching(3000, rng)
+    depth = rng.uniform(1e-4, 0.05, len(xa)) * R
+    pushed = xb - depth[:, None] * nrm
+    cold = geometry(xa, ta, axa, pushed, tb, axb)
+    turn = 10.0 ** rng.uniform(-9, -3, len(xa)) * rng.choice([-1, 1], len(xa))
+    start = np.stack([np.cos(turn) * cold[:, 1] - np.sin(turn) * cold[:, 2],
+                      np.sin(turn) * cold[:, 1] + np.cos(turn) * cold[:, 2]], 1)
+    warm = np.zeros((len(xa), 6))
+    step = series_step(axa, axb)
+    _followed(*(np.ascontiguousarray(a, float) for a in (xa, ta, axa, pushed, tb, axb, start)),
+              warm, step)
+    assert warm[:, 5].all()
+    took_series = (np.abs(turn) > 1e-12) & (np.abs(turn) < 0.5 * step)
+    assert took_series.sum() > 1000
+    assert np.abs(warm[:, 0] / depth - 1).max() < 1e-9
+    for path in (took_series, ~took_series):   # as exact as the cold search's own round-off
+        assert np.abs(warm[path, 0] - cold[path, 5]).max() < 1e-14 * R    # h ~ R: 1e-16 R each
+        assert np.abs(warm[path, 1:3] - cold[path, 1:3]).max() < 2e-12   # both within 1e-12 rad
+        assert np.abs(warm[path, 3:5] - cold[path, 6:8]).max() < 1e-12 * R   # as swapped pairs
 
 
 def _inside(points, x, angle, A, B):
@@ -219,6 +271,67 @@ def test_frictionless_gas_keeps_energy_and_frictional_collisions_angular_momentu
     assert np.abs(e.w.to_numpy() - asm.w).max() > 10.0    # they collided, with friction
     assert np.abs(e.v.to_numpy() - asm.v).max() > 0.1
     assert abs(momentum() - l0) < 1e-10 * abs(l0)
+
+
+def test_the_ellipse_pair_list_holds_every_contact_while_grains_spin():
+    """The list keeps only pairs within 1.5 skins of touching (not every pair of bounding
+    circles within the skin) and is rebuilt when a grain turns 0.25 skin / (A - B): with
+    grains spinning and flying, every contact of the brute force over all pairs (the cold
+    search) is one the engine found, chunk after chunk."""
+    rng = np.random.default_rng(21)
+    n, a2 = 150, 3.0
+    A, B = math.sqrt(a2) * R, R / math.sqrt(a2)
+    gx = np.stack(np.meshgrid(np.arange(15), np.arange(10)), -1).reshape(-1, 2).astype(float)
+    x = (gx - [7.0, 4.5]) * [2.2 * R, 3.6 * R] + rng.normal(0, 0.1 * R, (n, 2))
+    asm = Assembly.ellipses(x, rng.uniform(0, np.pi, n), np.full(n, A), np.full(n, B))
+    asm.v = rng.normal(0, 0.02, (n, 2))
+    asm.w = rng.normal(0, 5000.0, n)   # turns, rather than flights, bring pairs together
+    e = Engine(asm, (-20 * R, 20 * R, -20 * R, 20 * R), Material(mu=0.0, wall_mu=0.0),
+               Numerics(damping=0.0, safety=0.1))
+    limit = e.shape.turn_limit.to_numpy()
+    iu, ju = np.triu_indices(n, 1)
+    listed, circles, contacts, fast_turns = 0, 0, 0, 0
+    for _ in range(30):
+        angle0 = e.angle.to_numpy().copy()
+        e.step(40)
+        fast_turns += int((np.abs(e.angle.to_numpy() - angle0) > limit).sum())
+        xs, th = e.x.to_numpy(), e.angle.to_numpy()
+        near = np.hypot(*(xs[ju] - xs[iu]).T) < 2 * A
+        i, j = iu[near], ju[near]
+        brute = geometry(xs[i], th[i], np.full((len(i), 2), [A, B]), xs[j], th[j],
+                         np.full((len(i), 2), [A, B]))[:, 5]
+        found = measure.pair_contacts(e)
+        engine = set(zip(found["i"].tolist(), found["j"].tolist()))
+        touching = brute > 1e-12 * R
+        assert set(zip(i[touching].tolist(), j[touching].tolist())) <= engine
+        contacts += int(touching.sum())
+        listed += int(e.pairs.count.to_numpy().sum())
+        circles += int((np.hypot(*(xs[ju] - xs[iu]).T) < 2 * A + e.skin).sum())
+    assert contacts > 100 and fast_turns > 100   # they touched, and turned past the limit
+    assert listed < 0.8 * circles
+
+
+def test_a_turn_alone_brings_an_unlisted_pair_into_the_list():
+    """Two ellipses flat side to flat side, 1.6 skins apart (not listed), one spinning in
+    place: its tip swings into the other, which a rebuild for the turn must catch (without
+    it the pair is never listed and the tip passes through)."""
+    a2 = 3.0
+    A, B = math.sqrt(a2) * R, R / math.sqrt(a2)
+    skin = Numerics().skin * A
+    gap = 1.6 * skin
+    asm = Assembly.ellipses(np.array([[0.0, 0.0], [0.0, 2 * B + gap]]), np.zeros(2),
+                            np.full(2, A), np.full(2, B))
+    asm.w = np.array([0.0, 2000.0])
+    e = Engine(asm, (-10 * R, 10 * R, -10 * R, 10 * R), Material(mu=0.0, wall_mu=0.0),
+               Numerics(damping=0.0))
+    assert e.pairs.count.to_numpy().sum() == 0          # 1.6 skins apart: not listed
+    first = None
+    for k in range(400):
+        e.step(10)
+        if first is None and len(measure.pair_contacts(e)["i"]):
+            first = k
+    assert first is not None                             # the swinging tip was caught
+    assert np.abs(e.v.to_numpy()[0]).max() > 0           # and pushed the other grain
 
 
 def test_needles_at_10_mpa_converge_or_stop_with_a_clear_message(monkeypatch):
