@@ -24,6 +24,11 @@ sqrt(max S) about their centres) starts the Newton iteration on f; it is within 
 of the answer, so the iteration lands on the contact's own minimum, not on another
 critical point of f.
 
+Followed contacts. A contact starts from its last cycle's normal, a turn of 1e-12 - 1e-4
+rad away: one evaluation of h and its derivatives there, then the last step on their
+Taylor series (`_newton`), with no further root or division. The pair list keeps the
+pairs that `within` cannot separate by its margin.
+
 Units: lengths in m, angles in rad. Every function works in the engine's real type; the
 centres and the points built from them may be float64 (`pair_contact`).
 """
