@@ -140,7 +140,6 @@ def support_point(x, n, m):
     return x + mn / ti.sqrt(n.dot(mn))
 
 
-
 @ti.func
 def perram_wertheim(d, ma, mb, tol, lam0=0.5):
     """max over lam of S(lam) and the normal C(lam)^-1 D (unit, from a to b) there.
@@ -214,11 +213,11 @@ def _newton(d, ma, mb, n0, tol, max_iter: ti.template(), series_step):
     polynomial of degree 6 about n (`_series_minimum`), whose terms cost no root and no
     division beyond those at n, and the normal, the depth and the support points follow
     from it (`shapes.SERIES_FRACTION`: the series converge within a turn 500 times
-    larger, so the terms left out are round-off). Below 0.1 sqrt(tol) the second-order terms suffice
-    (the step's error is of the order of its square: the depth f + f' step / 2, the normal
-    (n + step t)(1 - step^2 / 2), `_turned_support`), and a step below `tol` leaves n as
-    it is. A contact followed from the last cycle's normal turns by 1e-12 - 1e-4 rad: one
-    evaluation at n.
+    larger, so the terms left out are round-off). Below 0.1 sqrt(tol) the second-order
+    terms suffice (the step's error is of the order of its square: the depth f + f' step
+    / 2, the normal (n + step t)(1 - step^2 / 2), `_turned_support`), and a step below
+    `tol` leaves n as it is. A contact followed from the last cycle's normal turns by
+    1e-12 - 1e-4 rad: one evaluation at n.
     Returns (f, n, sa, sb, converged): sa = s_a(n) - x_a, sb = x_b - s_b(-n)."""
     n = n0
     f = FAILED
@@ -379,10 +378,10 @@ def within(d, ma, mb, margin, tol):
     dist2 = d.norm_sqr()
     if dist2 > 0:
         line = d / ti.sqrt(dist2)
-        if _gap_along(d, ma, mb, line) > margin:
+        ha, hb = ti.sqrt(_quadratic(line, ma)), ti.sqrt(_quadratic(line, mb))
+        if d.dot(line) - ha - hb > margin:   # the gap along the centre line
             keep = 0
         else:
-            ha, hb = ti.sqrt(_quadratic(line, ma)), ti.sqrt(_quadratic(line, mb))
             _, w = perram_wertheim(d, ma, mb, tol, ha / (ha + hb))
             if _gap_along(d, ma, mb, w) > margin:
                 keep = 0

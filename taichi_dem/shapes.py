@@ -62,6 +62,12 @@ def series_radius(A, B):
     return float(0.5 * np.arccosh((a2 + b2) / (a2 - b2)).min())
 
 
+def series_step(A, B):
+    """The turn (rad) below which Newton's last step is taken on the series, for
+    ellipses of semi-axes A >= B (arrays, m)."""
+    return min(SERIES_TURN, SERIES_FRACTION * series_radius(A, B))
+
+
 @ti.data_oriented
 class Disk:
     """Round members of radius `radius` (m)."""
@@ -147,9 +153,7 @@ class Ellipse:
         self.turn_limit = ti.field(engine.real, engine.nb)       # turn forcing one, rad
         flat = np.maximum(axes[:, 0] - axes[:, 1], 1e-9 * axes[:, 0])
         self._turn_limit = LIST_TURN * engine.skin / flat
-        # turn (rad) below which Newton's last step is taken on the series (a constant
-        # of the compiled loops)
-        self.series_step = min(SERIES_TURN, SERIES_FRACTION * series_radius(axes[:, 0], axes[:, 1]))
+        self.series_step = series_step(axes[:, 0], axes[:, 1])   # a constant of the loops
 
     def load(self, assembly):
         self.axes.from_numpy(assembly.semi_axes.astype(self.np_real))

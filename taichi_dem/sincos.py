@@ -3,10 +3,10 @@ body every cycle (ellipse shape matrices, clump member placement).
 
 Taichi's `ti.sin`, `ti.cos` on a CPU are two calls into libm per body (12 % of an
 ellipse cycle at 2,000 grains). Here: the angle reduced by multiples of pi/2 (Cody-Waite,
-pi/2 in two parts), then fdlibm's minimax
-polynomials of sin and cos on [-pi/4, pi/4], swapped and signed by quadrant. In float64;
-angles in rad. Measured against numpy (tests/test_sincos.py): 4e-16 for |angle| < 10 rad;
-at 1e4 rad 1e-12, as Taichi's fast math merges the two parts of the reduction.
+pi/2 in two parts), then fdlibm's minimax polynomials of sin and cos on [-pi/4, pi/4],
+swapped and signed by quadrant. In float64; angles in rad. Measured against NumPy
+(tests/test_sincos.py): 4e-16 for |angle| < 10 rad; at 1e4 rad 1e-12, as Taichi's fast
+math merges the two parts of the reduction.
 """
 import taichi as ti
 

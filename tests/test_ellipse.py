@@ -62,8 +62,7 @@ def geometry(xa, ta, axa, xb, tb, axb):
 def series_step(axa, axb):
     """The engine's turn below which Newton's last step is taken on the series."""
     axes = np.concatenate([axa, axb])
-    return min(shapes.SERIES_TURN,
-               shapes.SERIES_FRACTION * shapes.series_radius(axes[:, 0], axes[:, 1]))
+    return shapes.series_step(axes[:, 0], axes[:, 1])
 
 
 @ti.kernel
