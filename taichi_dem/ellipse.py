@@ -26,8 +26,11 @@ critical point of f.
 
 Followed contacts. A contact starts from its last cycle's normal, a turn of 1e-12 - 1e-4
 rad away: one evaluation of h and its derivatives there, then the last step on their
-Taylor series (`_newton`), with no further root or division. The pair list keeps the
-pairs that `within` cannot separate by its margin.
+Taylor series (`_newton`), with no further root or division. A pair apart keeps the
+axis that separated it (the minimiser of f, the centre line or the Perram-Wertheim
+normal), tested root-free each step until it no longer separates them: mid-confinement
+this cut the Perram-Wertheim iterations from 750 pairs per cycle to 23. The pair list
+keeps the pairs that `within` cannot separate by its margin.
 
 Units: lengths in m, angles in rad. Every function works in the engine's real type; the
 centres and the points built from them may be float64 (`pair_contact`).
@@ -35,6 +38,7 @@ centres and the points built from them may be float64 (`pair_contact`).
 import taichi as ti
 
 FAILED = -1e30   # overlap returned by `common_normal` when it did not converge
+SEPARATED = 2.0  # length of a kept separating axis (a kept contact normal has length 1)
 
 
 @ti.func
@@ -328,37 +332,52 @@ def pair_contact(xa, ma, xb, mb, reach, tol, max_iter: ti.template(), start, d,
     d: xb - xa in the type of the contact arithmetic (the engine's centres are float64
     at either precision and d is their difference cast to the working type; the contact
     point, built from the centres, keeps their type).
-    Returns (overlap, n, c, ok): overlap > 0 when they overlap (else -1 and nothing
-    else computed), the unit normal from a to b, the contact point midway between
-    s_a(n) and s_b(-n), ok = 0 if the normal did not converge.
-    start: the pair's normal of the last step, or (0, 0). A pair in contact then is
-    followed by Newton's method from it (the same minimum of f, moved by one step; f <= 0
-    there: apart, by the separating axis); any other pair is tested by cheap exact
-    rejections first (the bounding circles, the centre line as a separating axis), then
-    Perram-Wertheim, whose normal starts the iteration."""
+    Returns (overlap, n, c, ok): overlap >= 0 when they touch (else -1 and no contact
+    point), n: the unit normal from a to b where they touch, else what the pair keeps
+    for the next step (a separating axis of length SEPARATED, or (0, 0)), the contact
+    point midway between s_a(n) and s_b(-n), ok = 0 if the normal did not converge.
+    start: the pair's n of the last step, or (0, 0). A pair in contact then is followed
+    by Newton's method from its normal (the same minimum of f, moved by one step; f <= 0
+    there: apart, and n separates them); a pair that was apart keeps its separating axis
+    while that still separates it (a root-free test). Any other pair is tested by cheap
+    exact rejections first (the bounding circles, the centre line as a separating axis),
+    then Perram-Wertheim, whose normal starts the iteration (or separates the pair)."""
     overlap = -1.0
-    n = ti.Vector([1.0, 0.0])
+    n = ti.Vector([0.0, 0.0])
     c = xa
     ok = 1
     dist2 = d.norm_sqr()
-    warm = 0
-    if start.norm_sqr() > 0.5 and dist2 < reach * reach:
+    near = dist2 < reach * reach
+    known = 0   # 1: decided from the last step's n
+    kept = start.norm_sqr()
+    if near and kept > 0.5 * (1.0 + SEPARATED * SEPARATED):   # an axis that separated them
+        if _apart_along(d, ma, mb, start):
+            known = 1
+            n = start
+    elif near and kept > 0.5:   # the last contact normal
         f, nn, sa, sb, conv = _newton(d, ma, mb, start, tol, 8, series_step)
         if conv == 1:
-            warm = 1
+            known = 1
             n = nn
             if f > 0:
                 overlap = f
                 c = 0.5 * ((xa + sa) + (xb - sb))
-    if warm == 0 and dist2 < reach * reach and not _apart_along(d, ma, mb, d):
-        ha, hb = ti.sqrt(_quadratic(d, ma)), ti.sqrt(_quadratic(d, mb))
-        s, n0 = perram_wertheim(d, ma, mb, tol, ha / (ha + hb))
-        if s < 1.0:
-            f, nn, conv = common_normal(d, ma, mb, n0, tol, max_iter, series_step)
-            ok = conv
-            n = nn
-            overlap = ti.max(f, 0.0)
-            c = 0.5 * (support_point(xa, n, ma) + support_point(xb, -n, mb))
+            else:
+                n = SEPARATED * nn
+    if known == 0 and near:
+        if _apart_along(d, ma, mb, d):
+            n = d * (SEPARATED / ti.sqrt(dist2))
+        else:
+            ha, hb = ti.sqrt(_quadratic(d, ma)), ti.sqrt(_quadratic(d, mb))
+            s, n0 = perram_wertheim(d, ma, mb, tol, ha / (ha + hb))
+            if s < 1.0:
+                f, nn, conv = common_normal(d, ma, mb, n0, tol, max_iter, series_step)
+                ok = conv
+                n = nn
+                overlap = ti.max(f, 0.0)
+                c = 0.5 * (support_point(xa, n, ma) + support_point(xb, -n, mb))
+            else:
+                n = SEPARATED * n0
     return overlap, n, c, ok
 
 

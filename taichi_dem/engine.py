@@ -51,9 +51,10 @@ from .sincos import sincos
 # benchmarks/README.md). Light: a few flops per disk; heavy: the contact loops.
 SERIAL_LIGHT, SERIAL_HEAVY = 20_000, 4_000
 # Default cycles per `_cycles` launch for scenes of at least UNROLL_MIN_DISKS disks (one
-# below): each extra cycle is one more unrolled copy of the cycle's loops, faster (2,000
-# disks: 1 -> 2 cycles +12 %; 20,000: +4 %) but a longer first compile (0.5 -> 3.3 s; 4
-# cycles 10 s). Measured in benchmarks/README.md.
+# below) where some loop is parallel: each extra cycle is one more unrolled copy of the
+# cycle's loops, faster (2,000 disks: 1 -> 2 cycles +12 %; 20,000: +4 %) but a longer
+# first compile (0.5 -> 3.3 s; 4 cycles 10 s). Measured in benchmarks/README.md. Where
+# every loop is serial, `_serial_cycles` loops over the cycles at run time instead.
 CYCLES_PER_LAUNCH, UNROLL_MIN_DISKS = 2, 1_000
 # Blocks of the ordered wall force sums on a GPU (a fixed number: the same sums on any
 # device); the CPU sums the wall candidates serially.
@@ -129,6 +130,9 @@ class Engine(PeriodicCell):
         self.serial_heavy = cpu and (nd < SERIAL_HEAVY or everything)
         self.cycles_per_launch = numerics.cycles_per_launch or \
             (CYCLES_PER_LAUNCH if nd >= UNROLL_MIN_DISKS else 1)
+        # every loop serial and no fixed cycles per launch: one launch loops over cycles
+        self.serial_cycles = self.serial_light and self.serial_heavy and \
+            numerics.cycles_per_launch is None
         box = tuple(float(b) for b in box)
         if not (box[1] > box[0] and box[3] > box[2]):
             raise SceneError(f"box={box} must have xmax > xmin and ymax > ymin")
@@ -280,7 +284,8 @@ class Engine(PeriodicCell):
     def _verlet_half(self):
         """Displacement (m) since the last rebuild that triggers the next one: half the
         skin, less what the affine compaction has taken from it (pairs up to 2 r_max +
-        skin apart came closer by shrink * distance)."""
+        skin apart came closer by shrink * distance; shrink counts the cycle about to
+        run)."""
         return 0.5 * (self.skin - self._affine_shrink * self._reach)
 
     @property
@@ -414,10 +419,12 @@ class Engine(PeriodicCell):
     def step(self, n=1):
         """Advance `n` cycles. Forces, torques and wall sums are those of the final state.
 
-        Each launch of `_cycles` runs whole cycles (body update, stiffness update, contact
-        forces): `cycles_per_launch` of them where nothing needs Python in between, else
-        one. The gather of each cycle's pair forces is done by the next cycle's body
-        update and by `finish_forces` at the end.
+        Each launch runs whole cycles (body update, stiffness update, contact forces):
+        where every loop is serial (`serial_cycles`), as many as come before the next
+        rebuild or health check (`_serial_cycles`), else `cycles_per_launch` of them where
+        nothing needs Python in between, or one (`_cycles`). The gather of each cycle's
+        pair forces is done by the next cycle's body update and by `finish_forces` at the
+        end.
         """
         end = self.cycle + n
         while self.cycle < end:
@@ -427,31 +434,50 @@ class Engine(PeriodicCell):
         self.finish_forces()
 
     def _launch(self, left):
-        """One `_cycles` launch of at most `left` cycles; rebuilds if a disk needs it."""
+        """One launch of at most `left` cycles; rebuilds if a disk needs it, or if the
+        walls' affine compaction took a quarter of the skin (a cell's Verlet criterion
+        follows its strain itself)."""
         affine = self.affine_rate != 0
-        if affine and not self.periodic:   # a cell's Verlet criterion follows its strain itself
-            self._affine_shrink += self.affine_rate * self.dt_value
-            if self._verlet_half() < 0.25 * self.skin:
-                self.rebuild()
-            else:
-                self.params[13] = self._verlet_half()
+        compaction = affine and not self.periodic
         every, k = self.numerics.update_every, self.cycles_per_launch
-        if affine or left < k or (self.with_scale and
-                                  (self.cycle + k) // every != self.cycle // every):
-            k = 1
-        stiffness = self.with_scale and (self.cycle + 1) % every == 0
-        out = self._cycles(self.pairs, self.frictional, self._pending, affine, stiffness, k)
-        done, stopped = divmod(out, 2)
+        increment = self.affine_rate * self.dt_value   # a cycle's affine strain
+        refresh = 0
+        if self.serial_cycles:
+            out = self._serial_cycles(self.pairs, self.frictional, affine, int(self._pending),
+                                      self.cycle, left, self._affine_shrink, increment,
+                                      self.skin, self._reach)
+            (done, refresh), stopped = divmod(out // 2, 2), out % 2
+            if compaction:
+                for _ in range(done):   # the kernel's own sums
+                    self._affine_shrink += increment
+        else:
+            if compaction:
+                shrink = self._affine_shrink + increment
+                if self._affine_shrink > 0 and \
+                        0.5 * (self.skin - shrink * self._reach) < 0.25 * self.skin:
+                    self.rebuild()
+                    shrink = increment
+                self._affine_shrink = shrink
+                self.params[13] = self._verlet_half()
+            if affine or left < k or (self.with_scale and
+                                      (self.cycle + k) // every != self.cycle // every):
+                k = 1
+            stiffness = self.with_scale and (self.cycle + 1) % every == 0
+            out = self._cycles(self.pairs, self.frictional, self._pending, affine, stiffness, k)
+            done, stopped = divmod(out, 2)
         for _ in range(done):
             self.cycle += 1
             self.time += self.dt_value
         if stopped:   # the last body update needs a rebuild before its forces
             self._pending = False   # that update gathered the forces before it
             self.rebuild()
-            if stiffness:
+            if self.with_scale and self.cycle % every == 0:   # that cycle's Eq. 1 update
                 self._update_stiffness(self.pairs)
             self._forces(self.pairs, self.frictional, self.dt_value)
-        self._pending = True
+        if done:
+            self._pending = True
+        if refresh:   # before the next cycle: the compaction took a quarter of the skin
+            self.rebuild()
         failure = self.shape.failure(self)
         if failure:
             raise InstabilityError(f"unstable run at cycle {self.cycle}, cause: {failure}")
@@ -490,13 +516,50 @@ class Engine(PeriodicCell):
             self._contact_forces(pl, friction, self.params[7])
         return 2 * self.done[None] + self.stop[None]
 
+    @ti.kernel
+    def _serial_cycles(self, pl: ti.template(), friction: ti.template(), affine: ti.template(),
+                       gather: ti.i32, first: ti.i32, n: ti.i32, shrink: ti.f64,
+                       increment: ti.f64, skin: ti.f64, reach: ti.f64) -> ti.i32:
+        """`_cycles` where every loop is serial: up to `n` cycles from cycle `first`, looped
+        at run time (one copy of the cycle's code, any n), stopping after a body update
+        that needs a rebuild or a contact the shape could not resolve (`failed`); the
+        Eq. 1 update in the cycles that end on a multiple of `update_every`. gather (0/1):
+        the first body update must add the partner sides of the last forces. The walls'
+        affine compaction: `shrink`, the strain since the last rebuild, grows by
+        `increment` a cycle and sets the Verlet criterion (`_verlet_half`, skin and reach
+        in m); before a cycle that would leave it below a quarter of the skin, the launch
+        stops for a rebuild (not right after one). Returns 4 * (body updates done) + 2 if
+        it stopped before a cycle for that rebuild + 1 if after a body update (`_cycles`)."""
+        self.moved[None] = 0
+        self.stop[None] = 0
+        self.done[None] = 0
+        refresh = 0
+        strain = shrink
+        ti.loop_config(serialize=True)
+        for c in range(n):
+            if ti.static(affine and not self.periodic):
+                grown = strain + increment
+                if strain > 0 and 0.5 * (skin - grown * reach) < 0.25 * skin:
+                    refresh = 1
+                    break
+                strain = grown
+                self.params[13] = 0.5 * (skin - strain * reach)
+            self._update_bodies(pl, affine, gather or c > 0)
+            if ti.static(self.with_scale):
+                if (first + c + 1) % ti.static(self.numerics.update_every) == 0:
+                    self._stiffness_func(pl)
+            self._contact_forces(pl, friction, self.params[7])
+            if self.stop[None] != 0 or self.shape.failed():
+                break
+        return 4 * self.done[None] + 2 * refresh + self.stop[None]
+
     @ti.func
-    def _update_bodies(self, pl: ti.template(), affine: ti.template(), gather: ti.template()):
+    def _update_bodies(self, pl: ti.template(), affine: ti.template(), gather):
         """Leapfrog update of bodies and walls, unless `stop` is set; counts itself in
         `done` and sets `stop` if a disk moved far enough since the last rebuild (half
         the skin, less the affine shrink) to need one. gather: the body forces still
-        lack their partner sides: add them first. Clumps place their members and check
-        their displacement in the same body loop."""
+        lack their partner sides: add them first (a Python bool or a run-time value).
+        Clumps place their members and check their displacement in the same body loop."""
         dt = self.params[7]
         alpha = self.params[6]
         rate = self.params[12]
@@ -514,7 +577,7 @@ class Engine(PeriodicCell):
             if self.stop[None] == 0:
                 force = self.f[b]
                 torque = self.torque[b]
-                if ti.static(gather):
+                if gather:
                     load = self._body_load(pl, b)
                     force = ti.Vector([load[0], load[1]])
                     torque = load[2]
@@ -856,7 +919,7 @@ class Engine(PeriodicCell):
             xj = self.x[bj] + shift
             overlap, n, ci, cj = self._pair_arms(i, j, bj, oi, self._last_normal(pl, s), shift)
             if ti.static(self.shape.keeps_normal):
-                pl.normal[s] = n if overlap > 0 else ti.Vector([0.0, 0.0])
+                pl.normal[s] = n   # the shape's own memo where they do not touch
             force = ti.Vector([0.0, 0.0])
             torque_j = 0.0
             if overlap > 0:

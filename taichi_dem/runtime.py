@@ -19,6 +19,7 @@ import taichi as ti  # noqa: E402
 ARCHES = ("cpu", "cuda", "vulkan", "metal", "gpu")
 GPU_ARCHES = ("cuda", "vulkan", "metal")
 PRECISIONS = ("float64", "float32")
+CACHE_SUFFIX = "_uncached_invariants"   # Taichi's offline cache directory + this (see init)
 
 _current = None   # (arch that runs, precision, threads, debug)
 
@@ -80,8 +81,17 @@ def init(arch="cpu", precision="float64", threads=None, debug=False):
     key = (target, precision, threads, debug)
     if key == _current:
         return target
+    # cache_loop_invariant_global_vars: Taichi 1.7's pass keeps a field element read at a
+    # fixed index in a register across an inner loop that writes the same field at a
+    # run-time index, in a serial loop (taichi-dev/taichi#8578): the walls' servo read
+    # stale wall positions in `Engine._serial_cycles`. The offline cache's key omits
+    # that option, so these kernels get a cache directory of their own.
     kwargs = dict(arch=getattr(ti, target), default_fp=real_type(precision),
-                  default_ip=ti.i32, debug=debug, log_level=ti.WARN)
+                  default_ip=ti.i32, debug=debug, log_level=ti.WARN,
+                  cache_loop_invariant_global_vars=False)
+    if not os.environ.get("TI_OFFLINE_CACHE_FILE_PATH"):
+        kwargs["offline_cache_file_path"] = ti.lang.impl.default_cfg().offline_cache_file_path \
+            + CACHE_SUFFIX
     if threads is not None:
         kwargs["cpu_max_num_threads"] = int(threads)
     ti.init(**kwargs)

@@ -113,8 +113,10 @@ class Numerics:
                                    "parallel run at round-off (false: serial below 4,000 / 20,000 "
                                    "members only, the same at any thread count)")
     cycles_per_launch: int = _spec(None, 1, 16, kind=int,
-                                   doc="cycles run by one kernel launch (None: 2 from 1,000 disks, "
-                                       "else 1); more runs faster and compiles longer, same results")
+                                   doc="cycles unrolled into one kernel launch (None: where every "
+                                       "loop is serial, one launch loops over the cycles up to the "
+                                       "next rebuild or health check; else 2 from 1,000 disks, 1 "
+                                       "below); more runs faster and compiles longer, same results")
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,8 @@ A shape supplies
 - `wall_contact(e, i, wall)` (`ti.func`): overlap (m) and contact point with a wall;
 - `local_arms`: True where float32 lever arms may be built from the branch vector
   (`Engine._pair_arms`: round members, whose contact point lies on the centre line);
-- `failure(e)`: None, or what went wrong in a contact (checked after every launch);
+- `failure(e)`: None, or what went wrong in a contact (checked after every launch), and
+  `failed()` (`ti.func`): whether something did (a launch that loops over cycles stops);
 - `tightens_list`: whether the pair list asks `lists(i, j, d)` (`ti.func`: keep members i
   and j, d: j's centre less i's, m) of the pairs the grid found closer than their
   bounding circles plus the skin; `commit(e)` after each rebuild, `get_state()` and
@@ -124,6 +125,10 @@ class Disk:
     def failure(self, e):
         return None
 
+    @ti.func
+    def failed(self):
+        return False
+
     def commit(self, e):
         pass
 
@@ -194,10 +199,16 @@ class Ellipse:
 
     @ti.func
     def wall_contact(self, e: ti.template(), i, wall: ti.template()):
+        """The support point (a root and a division) only where the bounding circle
+        crosses the wall; elsewhere the circle's overlap (< 0: no contact either)."""
         p = e._pos(i)
-        u, c = ellipse.wall_contact(p, self.shape_m[i], ti.Vector(INWARD[wall]),
-                                    e._wall_gap(p, wall))
-        return e._rel(u), c
+        gap = e._wall_gap(p, wall)
+        overlap = e.radius[i] - gap
+        c = p
+        if overlap > 0:
+            u, point = ellipse.wall_contact(p, self.shape_m[i], ti.Vector(INWARD[wall]), gap)
+            overlap, c = e._rel(u), point
+        return overlap, c
 
     @ti.func
     def lists(self, i, j, d):
@@ -221,6 +232,10 @@ class Ellipse:
             self.angle_ref.from_numpy(state["pair_reference_angle"])
         else:
             self.commit(e)
+
+    @ti.func
+    def failed(self):
+        return self.fail[0] != 0
 
     def failure(self, e):
         if not self.fail[0]:

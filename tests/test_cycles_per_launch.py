@@ -1,6 +1,7 @@
-"""Several cycles per kernel launch (`Numerics.cycles_per_launch`) change nothing but speed:
-the same trajectory, bit for bit, as one cycle per launch, through rebuilds, servo walls,
-health checks and the grain stiffness update."""
+"""Several cycles per kernel launch (`Numerics.cycles_per_launch`, unrolled, or None: a
+run-time loop over cycles where every loop is serial, as in these small scenes) change
+nothing but speed: the same trajectory, bit for bit, as one cycle per launch, through
+rebuilds, servo walls, health checks and the grain stiffness update."""
 import numpy as np
 import pytest
 
@@ -35,10 +36,24 @@ def _disk_run(cycles_per_launch, steps=(700, 3, 301)):
     return e
 
 
+def test_disks_same_trajectory_through_an_affine_compaction():
+    """The walls' affine compaction, whose Verlet criterion Python keeps per launch (one
+    cycle each) or the run-time loop per cycle."""
+    runs = []
+    for k in (1, None):
+        e = _disk_run(k, steps=())
+        e.set_affine_compaction(40.0)
+        for n in (450, 7, 200):
+            e.step(n)
+        runs.append(e)
+    assert runs[0].rebuilds > 5
+    _assert_same(*runs)
+
+
 def test_disks_same_trajectory_with_rebuilds_and_servo():
     one = _disk_run(1)
     assert one.rebuilds > 5          # the stop-for-rebuild path is exercised
-    for k in (2, 3):
+    for k in (2, 3, None):
         _assert_same(one, _disk_run(k))
 
 
@@ -62,6 +77,7 @@ def test_clumps_same_trajectory_with_stiffness_updates(update_every):
     one = _clump_run(1, update_every)
     assert one.rebuilds > 2
     _assert_same(one, _clump_run(2, update_every))
+    _assert_same(one, _clump_run(None, update_every))
 
 
 

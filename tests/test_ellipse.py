@@ -146,6 +146,55 @@ def test_a_contact_followed_from_a_turned_normal_lands_on_the_common_normal():
         assert np.abs(warm[path, 3:5] - cold[path, 6:8]).max() < 1e-12 * R   # as swapped pairs
 
 
+def test_a_kept_separating_axis_decides_only_while_it_separates():
+    """A pair apart keeps an axis of length SEPARATED that separates it (`pair_contact`'s
+    n where they do not touch). Started from any such kept axis, one that separates the
+    pair now or one that no longer does, a pair gets the cold search's overlap and
+    contact point, and what it keeps is again a separating axis (NumPy: h_a(w) + h_b(w)
+    <= D.w)."""
+    rng = np.random.default_rng(8)
+    n = 3000
+    a2 = rng.uniform(1.0, 10.0, (n, 2))
+    axa = np.stack([np.sqrt(a2[:, 0]), 1 / np.sqrt(a2[:, 0])], 1) * R
+    axb = np.stack([np.sqrt(a2[:, 1]), 1 / np.sqrt(a2[:, 1])], 1) * R
+    ta, tb, phi, psi = (rng.uniform(0, 2 * np.pi, n) for _ in range(4))
+    dist = rng.uniform(0.3, 1.0, n) * (axa[:, 0] + axb[:, 0])
+    xa = np.zeros((n, 2))
+    xb = dist[:, None] * np.stack([np.cos(phi), np.sin(phi)], 1)
+    cold = geometry(xa, ta, axa, xb, tb, axb)
+    apart = cold[:, 5] <= 0
+    assert 0.2 * n < apart.sum() < 0.8 * n
+    step = series_step(axa, axb)
+
+    def followed(start):
+        out = np.zeros((n, 6))
+        _followed(*(np.ascontiguousarray(a, float) for a in (xa, ta, axa, xb, tb, axb, start)),
+                  out, step)
+        return out
+
+    def gap(w, pairs):   # D.w - h_a(w) - h_b(w) of the pairs (a mask; w any length), NumPy
+        return np.array([(xb[k] - xa[k]) @ w[k] - math.sqrt(w[k] @ _matrix(ta[k], *axa[k]) @ w[k])
+                         - math.sqrt(w[k] @ _matrix(tb[k], *axb[k]) @ w[k])
+                         for k in np.flatnonzero(pairs)])
+
+    first = followed(np.zeros((n, 2)))   # cold: apart pairs keep the axis that separated them
+    kept = first[:, 1:3]
+    assert np.allclose(np.linalg.norm(kept[apart], axis=1), ellipse.SEPARATED, rtol=1e-12)
+    assert (gap(kept, apart) >= -1e-12 * R).all()
+    stale = ellipse.SEPARATED * np.stack([np.cos(psi), np.sin(psi)], 1)   # mostly not separating
+    assert 0.1 * n < (gap(stale, apart) < 0).sum()
+    for start in (np.where(apart[:, None], kept, 0.0), stale):
+        out = followed(start)
+        assert out[:, 5].all()
+        assert np.array_equal(out[:, 0] > 0, cold[:, 5] > 0)   # no missed, no false contact
+        touch = cold[:, 5] > 0
+        assert np.abs(out[touch, 0] - cold[touch, 5]).max() < 1e-14 * R
+        assert np.abs(out[touch, 3:5] - cold[touch, 6:8]).max() < 1e-12 * R
+        again = out[:, 1:3]
+        assert np.allclose(np.linalg.norm(again[~touch], axis=1), ellipse.SEPARATED, rtol=1e-12)
+        assert (gap(again, ~touch) >= -1e-12 * R).all()
+
+
 def _inside(points, x, angle, A, B):
     d = points - x
     c, s = math.cos(angle), math.sin(angle)
