@@ -91,50 +91,41 @@ def _turned_support(h, h1, h2, inv, mn, mt, step, half2):
 
 @ti.func
 def _support_series(h, h1, h2, inv, q1, q2):
-    """Taylor coefficients b_0 .. b_6 of h(n(phi)) in the turn phi (rad) of the normal
+    """Taylor coefficients b_0 .. b_4 of h(n(phi)) in the turn phi (rad) of the normal
     from n, from `_support_terms` at n. h^2 = q = c + a cos 2phi + b sin 2phi, so each
     derivative of q past the second is -4 times the one two orders lower: q's
     coefficients a_k follow from q1 = dq/dphi and q2 = d2q/dphi2, and h = sqrt(q) from
     the square root's recurrence b_k = (a_k - sum_{0<j<k} b_j b_{k-j}) / (2 b_0)."""
     a3, a4 = -2.0 / 3.0 * q1, -q2 / 6.0
-    a5, a6 = 2.0 / 15.0 * q1, q2 / 45.0
     half_inv = 0.5 * inv
     b1, b2 = h1, 0.5 * h2
     b3 = (a3 - 2.0 * b1 * b2) * half_inv
     b4 = (a4 - 2.0 * b1 * b3 - b2 * b2) * half_inv
-    b5 = (a5 - 2.0 * (b1 * b4 + b2 * b3)) * half_inv
-    b6 = (a6 - 2.0 * (b1 * b5 + b2 * b4) - b3 * b3) * half_inv
-    return ti.Vector([h, b1, b2, b3, b4, b5, b6])
+    return ti.Vector([h, b1, b2, b3, b4])
 
 
 @ti.func
 def _polynomial(c, x):
-    """sum_k c_k x^k over the 7 coefficients c (Horner)."""
-    p = c[6]
-    for k in ti.static(range(5, -1, -1)):
-        p = c[k] + x * p
-    return p
+    """sum_k c_k x^k over the 5 coefficients c (Horner)."""
+    return c[0] + x * (c[1] + x * (c[2] + x * (c[3] + x * c[4])))
 
 
 @ti.func
 def _series_minimum(series_a, series_b, dn, dt, step, inv_f2):
     """The minimum of f from the series of h_a and h_b (`_support_series`) and that of
-    D.n(phi) (dn = D.n, dt = D.t at n): f'(phi) = 0 on the degree-6 polynomial, solved by
-    fixed-point steps phi <- step - phi^2 (r_3 + phi (r_4 + ...)), r_k = k c_k / f''(0),
-    from the Newton step `step` (inv_f2 = 1 / f''(0)). No division: each step gains a
-    factor 2 r_3 phi (below 1e-2 for the steps of `_newton`), three leave below 1e-13 rad.
-    Returns (phi, f, change): the turn (rad), the depth (m) and the last step's change of
-    phi (rad), the error's measure."""
-    c = series_a + series_b - ti.Vector([dn, dt, -dn / 2.0, -dt / 6.0, dn / 24.0,
-                                         dt / 120.0, -dn / 720.0])
+    D.n(phi) (dn = D.n, dt = D.t at n): f'(phi) = 0 on the degree-4 polynomial, i.e.
+    step = phi + r_3 phi^2 + r_4 phi^3 (r_k = k c_k / f''(0), inv_f2 = 1 / f''(0),
+    `step` the Newton step), by its series reversion phi = step - r_3 step^2 + (2 r_3^2
+    - r_4) step^3, whose first term left out is about 5 (r_3 step)^3 step. No division.
+    Returns (phi, f, residual): the turn (rad), the depth (m) and |step - phi - phi^2
+    (r_3 + r_4 phi)|, the change of phi a fixed-point step would make (rad), the
+    error's measure (that step contracts by about 2 |r_3 phi|, below 1e-3 for the steps
+    of `_newton`)."""
+    c = series_a + series_b - ti.Vector([dn, dt, -dn / 2.0, -dt / 6.0, dn / 24.0])
     r3, r4 = 3.0 * c[3] * inv_f2, 4.0 * c[4] * inv_f2
-    r5, r6 = 5.0 * c[5] * inv_f2, 6.0 * c[6] * inv_f2
-    phi, change = step, 0.0
-    for _ in ti.static(range(3)):
-        last = phi
-        phi = step - phi * phi * (r3 + phi * (r4 + phi * (r5 + phi * r6)))
-        change = ti.abs(phi - last)
-    return phi, _polynomial(c, phi), change
+    phi = step - step * step * (r3 + step * (r4 - 2.0 * r3 * r3))
+    residual = ti.abs(step - phi - phi * phi * (r3 + phi * r4))
+    return phi, _polynomial(c, phi), residual
 
 
 @ti.func
@@ -212,12 +203,12 @@ def _apart_along(d, ma, mb, w):
 def _newton(d, ma, mb, n0, tol, max_iter: ti.template(), series_step):
     """Newton steps on f'(phi) = 0 from n0, each turning n by -f'/f'' (n <- unit(n + step
     t)); gives up (converged 0) where f is not convex or a step exceeds 0.25 rad. A step
-    below `series_step` (rad) is the last (if the series' own steps converge to `tol`):
-    the minimum is then that of f's Taylor
-    polynomial of degree 6 about n (`_series_minimum`), whose terms cost no root and no
-    division beyond those at n, and the normal, the depth and the support points follow
-    from it (`shapes.SERIES_FRACTION`: the series converge within a turn 500 times
-    larger, so the terms left out are round-off). Below 0.1 sqrt(tol) the second-order
+    below `series_step` (rad) is the last (if the series' root is found to `tol`):
+    the minimum is then that of f's Taylor polynomial of degree 4 about n
+    (`_series_minimum`), whose terms cost no root and no division beyond those at n,
+    and the normal, the depth and the support points follow from it
+    (`shapes.SERIES_FRACTION`: the series converge within a turn 3,000 times larger, so
+    the terms left out are round-off). Below 0.1 sqrt(tol) the second-order
     terms suffice (the step's error is of the order of its square: the depth f + f' step
     / 2, the normal (n + step t)(1 - step^2 / 2), `_turned_support`), and a step below
     `tol` leaves n as it is. A contact followed from the last cycle's normal turns by
@@ -256,12 +247,12 @@ def _newton(d, ma, mb, n0, tol, max_iter: ti.template(), series_step):
         if ti.abs(step) <= series_step:
             series_a = _support_series(ha, ha1, ha2, ia, qa1, qa2)
             series_b = _support_series(hb, hb1, hb2, ib, qb1, qb2)
-            phi, fs, change = _series_minimum(series_a, series_b, d.dot(n), dt, step, inv_f2)
-            if change <= tol:   # else (a tolerance below round-off) whole steps go on
+            phi, fs, residual = _series_minimum(series_a, series_b, d.dot(n), dt, step, inv_f2)
+            if residual <= tol:   # else (a tolerance below round-off) whole steps go on
                 f = fs
                 p2 = phi * phi
-                cos_p = 1.0 - p2 * (0.5 - p2 / 24.0)   # |phi| < 1e-3: next terms < 1e-21
-                sin_p = phi * (1.0 - p2 * (1.0 / 6.0 - p2 / 120.0))
+                cos_p = 1.0 - p2 * (0.5 - p2 / 24.0)   # |phi| < 1e-4: next terms < 1e-27
+                sin_p = phi * (1.0 - p2 / 6.0)
                 sa = (cos_p * mna + sin_p * mta) / _polynomial(series_a, phi)
                 sb = (cos_p * mnb + sin_p * mtb) / _polynomial(series_b, phi)
                 n = cos_p * n + sin_p * t

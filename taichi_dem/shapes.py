@@ -38,11 +38,11 @@ from .faces import INWARD
 # tolerance (rad) per precision
 ELLIPSE_ITERATIONS = 40
 ELLIPSE_TOLERANCE = {"float64": 1e-12, "float32": 2e-6}
-# The last Newton step of the contact normal is taken on the Taylor series of f
-# (`ellipse._newton`) where it turns the normal by less than this fraction of the
-# series' radius of convergence (its seventh term is then (2e-3)^7 ~ 1e-19 of the
-# first), and by at most 1e-3 rad (the series of the turn's cos and sin).
-SERIES_FRACTION, SERIES_TURN = 2e-3, 1e-3
+# The last Newton step of the contact normal is taken on the Taylor series of f (degree
+# 4, `ellipse._newton`) where it turns the normal by less than this fraction of the
+# series' radius of convergence (its sixth term is then (3e-4)^5 ~ 2e-18 of the first),
+# and by at most 1e-4 rad (the series of the turn's cos and sin).
+SERIES_FRACTION, SERIES_TURN = 3e-4, 1e-4
 # The pair list of ellipses keeps the pairs whose exact gap is below (1 + 2 LIST_TURN)
 # skins: each centre may move half a skin before a rebuild (the translation test) and
 # each ellipse turn until its support function changed by LIST_TURN skins, i.e. by
