@@ -731,8 +731,9 @@ class Engine(PeriodicCell):
 
     @ti.func
     def _last_normal(self, pl: ti.template(), s):
-        """Pair slot s's normal of the last step (where the shape keeps it; (0, 0) if
-        none)."""
+        """Pair slot s's n of the last step, where the shape keeps it: the unit normal of
+        a contact, or the shape's memo for a pair apart (ellipses: a separating axis of
+        length `ellipse.SEPARATED`); (0, 0) if none."""
         start = ti.Vector([0.0, 0.0])
         if ti.static(self.shape.keeps_normal):
             start = pl.normal[s]

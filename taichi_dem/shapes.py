@@ -7,8 +7,9 @@ A shape supplies
 - `orient(e, b)` (`ti.func`): what follows from body b's new angle, and `orient_all(e)`;
 - `pair_contact(e, i, j, start, shift)` (`ti.func`): overlap (m; <= 0: none), the unit
   normal from i to j and the contact point (float64, m) of members i and j, j moved by
-  `shift` (its nearest image in a periodic cell); `start`: the pair's normal of the last
-  step where the shape `keeps_normal` in the pair list, else unused;
+  `shift` (its nearest image in a periodic cell); where the shape `keeps_normal`, the
+  pair list keeps that normal (or, for a pair apart, what the shape returns in its
+  place) and passes it back as `start` the next step, else `start` is unused;
 - `pair_overlap(e, i, j, shift)` (`ti.func`): the overlap alone (Eq. 1's member contacts);
 - `wall_contact(e, i, wall)` (`ti.func`): overlap (m) and contact point with a wall;
 - `local_arms`: True where float32 lever arms may be built from the branch vector
