@@ -56,6 +56,9 @@ SERIAL_LIGHT, SERIAL_HEAVY = 20_000, 4_000
 # first compile (0.5 -> 3.3 s; 4 cycles 10 s). Measured in benchmarks/README.md. Where
 # every loop is serial, `_serial_cycles` loops over the cycles at run time instead.
 CYCLES_PER_LAUNCH, UNROLL_MIN_DISKS = 2, 1_000
+# The walls' affine compaction rebuilds before the Verlet criterion (`_verlet_half`) would
+# fall below this many skins
+COMPACTION_FLOOR = 0.25
 # Blocks of the ordered wall force sums on a GPU (a fixed number: the same sums on any
 # device); the CPU sums the wall candidates serially.
 WALL_BLOCKS = 256
@@ -435,8 +438,8 @@ class Engine(PeriodicCell):
 
     def _launch(self, left):
         """One launch of at most `left` cycles; rebuilds if a disk needs it, or if the
-        walls' affine compaction took a quarter of the skin (a cell's Verlet criterion
-        follows its strain itself)."""
+        walls' affine compaction left the Verlet criterion below COMPACTION_FLOOR skins (a
+        cell's follows its strain itself)."""
         affine = self.affine_rate != 0
         compaction = affine and not self.periodic
         every, k = self.numerics.update_every, self.cycles_per_launch
@@ -452,12 +455,11 @@ class Engine(PeriodicCell):
                     self._affine_shrink += increment
         else:
             if compaction:
-                shrink = self._affine_shrink + increment
-                if self._affine_shrink > 0 and \
-                        0.5 * (self.skin - shrink * self._reach) < 0.25 * self.skin:
+                grown = self._affine_shrink > 0   # not right after a rebuild
+                self._affine_shrink += increment
+                if grown and self._verlet_half() < COMPACTION_FLOOR * self.skin:
                     self.rebuild()
-                    shrink = increment
-                self._affine_shrink = shrink
+                    self._affine_shrink = increment
                 self.params[13] = self._verlet_half()
             if affine or left < k or (self.with_scale and
                                       (self.cycle + k) // every != self.cycle // every):
@@ -476,7 +478,7 @@ class Engine(PeriodicCell):
             self._forces(self.pairs, self.frictional, self.dt_value)
         if done:
             self._pending = True
-        if refresh:   # before the next cycle: the compaction took a quarter of the skin
+        if refresh:   # before the next cycle: the compaction took the skin to its floor
             self.rebuild()
         failure = self.shape.failure(self)
         if failure:
@@ -527,7 +529,7 @@ class Engine(PeriodicCell):
         the first body update must add the partner sides of the last forces. The walls'
         affine compaction: `shrink`, the strain since the last rebuild, grows by
         `increment` a cycle and sets the Verlet criterion (`_verlet_half`, skin and reach
-        in m); before a cycle that would leave it below a quarter of the skin, the launch
+        in m); before a cycle that would leave it below COMPACTION_FLOOR skins, the launch
         stops for a rebuild (not right after one). Returns 4 * (body updates done) + 2 if
         it stopped before a cycle for that rebuild + 1 if after a body update (`_cycles`)."""
         self.moved[None] = 0
@@ -539,7 +541,7 @@ class Engine(PeriodicCell):
         for c in range(n):
             if ti.static(affine and not self.periodic):
                 grown = strain + increment
-                if strain > 0 and 0.5 * (skin - grown * reach) < 0.25 * skin:
+                if strain > 0 and 0.5 * (skin - grown * reach) < COMPACTION_FLOOR * skin:
                     refresh = 1
                     break
                 strain = grown

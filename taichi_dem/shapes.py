@@ -143,7 +143,7 @@ class Disk:
 @ti.data_oriented
 class Ellipse:
     """Exact ellipses of semi-axes A >= B (m) along their angle; `radius` is A."""
-    keeps_normal = True    # the last normal starts the next step's Newton iteration
+    keeps_normal = True    # the last normal starts the next step (apart: a separating axis)
     local_arms = False
     tightens_list = True   # pairs within `margin` of touching, not of the bounding circles
 
