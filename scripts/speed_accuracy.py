@@ -21,7 +21,7 @@ needed) and the frontier plot OUT/speed_accuracy.png.
     python scripts/speed_accuracy.py --grains 60 --knobs clump_disks,fig4 --resume
 
 Knobs (`--knobs`, comma separated, default all): clump_disks, update_every, safety,
-precision, damping, inertial_number, seed, fig4, shape, compile_friction, compile_clump.
+precision, damping, relaxation, inertial_number, seed, fig4, shape, compile_friction, compile_clump.
 """
 import argparse
 import copy
@@ -77,6 +77,8 @@ def knob_table(args):
         + [("float32 test", spec(base, test_precision="float32"))])
     knobs["damping"] = ("local damping coefficient", "0.7", [
         (str(d), spec(_with(base, "numerics", damping=d))) for d in (0.3, 0.7, 0.9)])
+    knobs["relaxation"] = ("relaxation of the preparation", "damped", [
+        (r, spec(_with(base, "protocol", relaxation=r))) for r in ("damped", "fire")])
     knobs["inertial_number"] = ("loading rate (inertial number of the E2 test)", "1e-05", [
         (f"{i:g}", spec(_with(base, "protocol", inertial_number=i))) for i in (1e-5, 1e-4, 1e-3)])
     knobs["seed"] = (f"sample size {args.grains}: scatter across seeds", "0", [

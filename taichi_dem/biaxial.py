@@ -17,11 +17,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from . import generate, measure, periodic, protocol
+from . import generate, measure, periodic
 from .assembly import Assembly
 from .clump_shape import make_clump, default_disks
 from .engine import Engine, LEFT, RIGHT, BOTTOM, TOP, WALL_NAMES
 from .generate import SIZE_MIX
+from .phases import close_across, closes_across, confine_phase
 from .progress import Progress  # noqa: F401  (also importable from here)
 from .drawing import body_state, drawing, force_chains, snapshot as _snapshot  # noqa: F401
 from .shear_record import ShearRecord, read_summary as read_shear_record
@@ -100,55 +101,6 @@ def _orientations(case, n, rng):
     return np.full(n, 0.0 if case == 2 else np.pi / 2)
 
 
-def _confine(e, scene, phase, progress, start=None, on_chunk=None):
-    """Affine pre-compaction (if the scene asks) then servo walls to equilibrium."""
-    p = scene.protocol
-    speed = p.speed if p.equilibrium == "speed" else None
-
-    targets = dict(stress_error=p.stress_tolerance, criterion=speed or p.force_ratio)
-    last = {}
-
-    def report(cycles, err, value):
-        last.update(stress_error=err, criterion=value)
-        progress(phase, cycles, engine=e, targets=targets, **last)
-
-    start = e.cycle if start is None else start
-    if p.affine_speed > 0:
-        diameter = 2 * float(e.size.to_numpy().mean())
-        n = protocol.compact_affinely(e, p.confinement, p.affine_speed / diameter,
-                                      max_cycles=p.max_cycles, start=start, on_chunk=on_chunk,
-                                      progress=lambda c, bulk, poro: progress(
-                                          f"{phase} (affine)", c, engine=e, targets=dict(bulk_stress=0.5),
-                                          bulk_stress=bulk, porosity=poro))
-        progress(f"{phase} (affine)", n, engine=e, final=True)
-    n = protocol.confine(e, p.confinement, alpha=p.servo_alpha, max_speed=p.max_wall_speed,
-                         approach_factor=p.approach_factor, tolerance=p.stress_tolerance, force_ratio=p.force_ratio,
-                         speed=speed, max_cycles=p.max_cycles, progress=report,
-                         start=start, on_chunk=on_chunk)
-    progress(phase, n, engine=e, targets=targets, final=True, **last)
-    return n
-
-
-def _closes_across(scene):
-    """Whether the confinement starts by closing the walls across aligned grains."""
-    g = scene.grains
-    return scene.protocol.approach == "across" and g.shape != "disk" and g.case != 1
-
-
-def _close_across(e, scene, progress, start=None, on_chunk=None):
-    """The walls across the grains' major axes (top and bottom for case 2, the sides for
-    case 3) servo to the confinement while the other two stand still: the replaced
-    grains close onto their flat sides first instead of being pressed tip to tip.
-    Stops when those walls carry the confinement; returns the cycles run."""
-    p = scene.protocol
-    walls = protocol.across_walls(0.0 if scene.grains.case == 2 else math.pi / 2)
-    return protocol.confine(e, p.confinement, alpha=p.servo_alpha, max_speed=p.max_wall_speed,
-                            approach_factor=p.approach_factor, tolerance=p.stress_tolerance,
-                            force_ratio=math.inf, max_cycles=p.max_cycles, walls=walls,
-                            start=start, on_chunk=on_chunk,
-                            progress=lambda c, err, value: progress("closing", c, stress_error=err))
-
-
 def _check_cell(scene, radii, templates):
     """A periodic cell must stay 3 contact ranges wide through the compaction of the
     disks (the grains' bounding circles) and the confinement of the grains (contact range
@@ -161,7 +113,7 @@ def _check_cell(scene, radii, templates):
                              2 * disks.max() + skin * disks.min(), "disks")
     if g.shape != "disk":
         members = np.concatenate([t.radii for t in templates]) if templates else disks
-        if _closes_across(scene):   # the faces across the grains close first: the cell
+        if closes_across(scene):   # the faces across the grains close first: the cell
             aspect = aspect * g.a2 if g.case == 2 else aspect / g.a2   # stretches along them
         periodic.check_cell_size(g.n, np.pi * np.sum(radii**2), aspect,
                                  2 * members.max() + skin * members.min(), "grains")
@@ -235,7 +187,7 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
         else:
             disks, box, start = resumed_engine(), resume["meta"]["box0"], resume["meta"]["start"]
             radii = disks.assembly.disk_radius / math.sqrt(g.a2)
-        cycles["compaction"] = _confine(disks, scene, "compaction", progress, start,
+        cycles["compaction"] = confine_phase(disks, scene, "compaction", progress, start,
                                         saver("compaction", disks, list(box), t0))
         timings["compaction_s"] = timings.get("compaction_s", 0.0) + time.perf_counter() - t0
         finish("compacted", disks)
@@ -265,17 +217,18 @@ def prepare_sample(scene, progress=None, checkpoint=None, resume=None, on_state=
     else:
         e, box0, start = resumed_engine(), resume["meta"]["box0"], resume["meta"]["start"]
 
-    if _closes_across(scene) and phase in (None, "compaction", "closing"):
+    if closes_across(scene) and phase in (None, "compaction", "closing"):
         t0 = time.perf_counter()
-        cycles["closing"] = _close_across(e, scene, progress, start,
+        cycles["closing"] = close_across(e, scene, progress, start,
                                           saver("closing", e, box0, t0))
         timings["closing_s"] = timings.get("closing_s", 0.0) + time.perf_counter() - t0
         start = None
 
     t0 = time.perf_counter()
-    cycles["confinement"] = _confine(e, scene, "confinement", progress, start,
+    cycles["confinement"] = confine_phase(e, scene, "confinement", progress, start,
                                      saver("confinement", e, box0, t0))
     timings["confinement_s"] = timings.get("confinement_s", 0.0) + time.perf_counter() - t0
+    e.set_relaxation("damped")
     e.set_friction(mu=mat.mu, wall_mu=mat.wall_mu)
     finish("equilibrium", e)
     return Sample(scene=scene, engine=e, equilibrium=e.get_state(), timings=timings,

@@ -110,6 +110,7 @@ class Engine:
         self.affine_rate = 0.0     # isotropic compaction strain rate of the affine field, 1/s
         self.shear_rate = 0.0      # periodic cell: L_xy, 1/s
         self._affine_shrink = 0.0  # affine strain since the last rebuild
+        self.fire, self.relaxing = None, False   # FIRE's part once asked for, and in use
         self._write_params()
         self.cycle, self.time, self.rebuilds = 0, 0.0, 0
 
@@ -176,6 +177,22 @@ class Engine:
         self._write_params()
         self.wall_servo[wall] = 1
         self.wall_target[wall] = stress
+
+    def set_relaxation(self, mode, dt_max=2.0):
+        """'damped': local damping (numerics.damping) at the engine's time step; 'fire':
+        FIRE (`fire.py`), no damping, its own time step from dt up to dt_max x dt.
+        Either starts from the engine's time step; `time` counts cycles x dt."""
+        if mode not in ("damped", "fire"):
+            raise SceneError(f"protocol.relaxation={mode!r} must be 'damped' or 'fire'")
+        if not 1.0 <= dt_max <= 10.0:
+            raise SceneError(f"protocol.fire_dt_max={dt_max} must be in [1, 10] (x numerics.dt)")
+        if mode == "fire" and self.fire is None:
+            from .fire import Fire
+            self.fire = Fire(self)
+        self.relaxing = mode == "fire"
+        if self.relaxing:
+            self.fire.start(self.dt_value, dt_max * self.dt_value)
+        self._write_params()
 
     def set_affine_compaction(self, rate):
         """Compact the whole box isotropically at strain rate `rate` (1/s, 0: off): body

@@ -42,13 +42,18 @@ def verlet_half(skin, shrink, reach):
 
 
 @ti.func
-def update_bodies(e: ti.template(), pl: ti.template(), affine: ti.template(), gather):
+def update_bodies(e: ti.template(), pl: ti.template(), affine: ti.template(), gather,
+                  fire: ti.template()):
     """Leapfrog update of bodies and boundary, unless `stop` is set; counts itself in
     `done` and sets `stop` if a disk moved far enough since the last rebuild (half the
     skin, less the affine shrink) to need one. gather: the body forces still lack their
     partner sides: add them first (a Python bool or a run-time value). Clumps place
-    their members and check their displacement in the same body loop."""
+    their members and check their displacement in the same body loop. fire: FIRE's
+    mixing and time step (`fire.py`) in place of local damping."""
     p = e.par
+    if ti.static(fire):
+        e.fire.loads(e, pl, gather)
+        e.fire.adapt(e, not affine)
     dt = p.dt[None]
     alpha = p.damping[None]
     rate = p.affine_rate[None]
@@ -60,11 +65,13 @@ def update_bodies(e: ti.template(), pl: ti.template(), affine: ti.template(), ga
         if e.stop[None] == 0:
             force = e.f[b]
             torque = e.torque[b]
-            if gather:
+            if ti.static(fire):
+                e.fire.turn(e, b, force, torque)
+            elif gather:
                 load = e.bodies.body_load(e, pl, b)
                 force = ti.Vector([load[0], load[1]])
                 torque = load[2]
-            if ti.static(e.damped):
+            if ti.static(e.damped and not fire):
                 for d in ti.static(range(2)):
                     force[d] -= alpha * ti.abs(force[d]) * e._sign(e.v[b][d])
                 torque -= alpha * ti.abs(torque) * e._sign(e.w[b])

@@ -146,6 +146,17 @@ class Protocol:
                                 doc="approach speed of grains one mean diameter apart in the affine "
                                     "pre-compaction of each confinement phase, m/s (0: walls only, "
                                     "as the paper; 0.05: about 2x faster, porosity +0.005-0.012)")
+    relaxation: str = _spec("damped", kind=str, choices=("damped", "fire"),
+                            doc="how the frictionless preparation's phases relax: 'damped' "
+                                "local damping at numerics.dt (the paper's); 'fire' FIRE "
+                                "minimisation, grains and servo faces together (docs/protocol_speed.md)")
+    fire_dt_max: float = _spec(2.0, 1.0, 10.0, doc="FIRE's largest time step, x numerics.dt")
+    fire_wall_speed: float = _spec(2.0, 0, 100.0, open_lo=True,
+                                   doc="speed cap of the walls closing across the grains under "
+                                       "FIRE, m/s (max_wall_speed under damping)")
+    fire_affine_speed: float = _spec(0.2, 0, 100.0,
+                                     doc="affine pre-compaction speed of each confinement phase "
+                                         "under FIRE, m/s (affine_speed under damping)")
     stress_tolerance: float = _spec(0.01, 0, 0.5, open_lo=True, doc="relative wall stress error at equilibrium")
     equilibrium: str = _spec("force_ratio", kind=str, choices=("force_ratio", "speed"),
                              doc="equilibrium criterion")

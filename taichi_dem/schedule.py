@@ -38,7 +38,7 @@ def launch(e, left):
     increment = e.affine_rate * e.dt_value   # a cycle's affine strain
     refresh = 0
     if e.backend.serial_cycles:
-        out = serial_cycles(e, e.pairs, e.frictional, affine, int(e._pending), e.cycle, left,
+        out = serial_cycles(e, e.pairs, e.frictional, affine, e.relaxing, int(e._pending), e.cycle, left,
                             e._affine_shrink, increment, e.skin, e.reach)
         (done, refresh), stopped = divmod(out // 2, 2), out % 2
         if compaction:
@@ -55,7 +55,7 @@ def launch(e, left):
         if affine or left < k or (e.with_scale and (e.cycle + k) // every != e.cycle // every):
             k = 1
         with_stiffness = e.with_scale and (e.cycle + 1) % every == 0
-        out = cycles(e, e.pairs, e.frictional, e._pending, affine, with_stiffness, k)
+        out = cycles(e, e.pairs, e.frictional, e._pending, affine, with_stiffness, k, e.relaxing)
         done, stopped = divmod(out, 2)
     for _ in range(done):
         e.cycle += 1
@@ -77,7 +77,8 @@ def launch(e, left):
 
 @ti.kernel
 def cycles(e: ti.template(), pl: ti.template(), friction: ti.template(), gather: ti.template(),
-           affine: ti.template(), with_stiffness: ti.template(), n: ti.template()) -> ti.i32:
+           affine: ti.template(), with_stiffness: ti.template(), n: ti.template(),
+           fire: ti.template()) -> ti.i32:
     """Up to `n` whole cycles in one launch (Taichi's CPU workers stay awake between its
     loops, and Python's launch cost is paid once): body update, the Eq. 1 stiffness
     update if `with_stiffness` (n = 1), contact forces. gather: the first body update
@@ -88,7 +89,7 @@ def cycles(e: ti.template(), pl: ti.template(), friction: ti.template(), gather:
     e.stop[None] = 0
     e.done[None] = 0
     for c in ti.static(range(n)):
-        update_bodies(e, pl, affine, gather or c > 0)
+        update_bodies(e, pl, affine, gather or c > 0, fire)
         if ti.static(with_stiffness):
             stiffness.apply(e, pl)
         forces.contact_forces(e, pl, friction, e.par.dt[None])
@@ -97,7 +98,7 @@ def cycles(e: ti.template(), pl: ti.template(), friction: ti.template(), gather:
 
 @ti.kernel
 def serial_cycles(e: ti.template(), pl: ti.template(), friction: ti.template(),
-                  affine: ti.template(), gather: ti.i32, first: ti.i32, n: ti.i32, shrink: ti.f64,
+                  affine: ti.template(), fire: ti.template(), gather: ti.i32, first: ti.i32, n: ti.i32, shrink: ti.f64,
                   increment: ti.f64, skin: ti.f64, reach: ti.f64) -> ti.i32:
     """`cycles` where every loop is serial: up to `n` cycles from cycle `first`, looped at
     run time (one copy of the cycle's code, any n), stopping after a body update that
@@ -123,7 +124,7 @@ def serial_cycles(e: ti.template(), pl: ti.template(), friction: ti.template(),
                 break
             strain = grown
             e.par.verlet_half[None] = 0.5 * (skin - strain * reach)
-        update_bodies(e, pl, affine, gather or c > 0)
+        update_bodies(e, pl, affine, gather or c > 0, fire)
         if ti.static(e.with_scale):
             if (first + c + 1) % ti.static(e.numerics.update_every) == 0:
                 stiffness.apply(e, pl)

@@ -22,6 +22,15 @@ def brute_force_pairs(pos, radius, body=None, reach=0.0):
     return set(zip(i.tolist(), j.tolist()))
 
 
+def loose_disks(n=150, seed=1):
+    """An engine holding `n` frictionless disks of a random cloud (solid fraction 0.35),
+    walls fixed."""
+    rng = np.random.default_rng(seed)
+    r = generate.size_mix(n, 1e-3, rng)
+    x, box = generate.random_cloud(r, 2.0, 0.35, rng)
+    return Engine(Assembly.disks(x, r), box, Material(mu=0.0), Numerics())
+
+
 def compacted_disks(n=300, seed=1, stress=1e5, material=None, numerics=None, **confine):
     """An engine holding `n` frictionless disks servo-compacted to `stress` (Pa)."""
     rng = np.random.default_rng(seed)

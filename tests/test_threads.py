@@ -26,6 +26,7 @@ from benchmarks.lattice_clumps import lattice_clumps
 threads, cycles, out, boundary = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3], sys.argv[4]
 serial = sys.argv[5] == "serial"
 cols, rows = int(sys.argv[6]), int(sys.argv[7])
+relaxation = sys.argv[8]
 if cols * rows < 700:            # below 20,000 member disks: every loop parallel all the same
     backend.SERIAL_LIGHT = backend.SERIAL_HEAVY = 0
 a, box = lattice_clumps(cols, rows)   # clumps of a2 = 3, 32 member disks, in contact
@@ -36,6 +37,7 @@ b = e.backend
 assert (b.serial_light and b.serial_heavy) if serial else not (b.serial_light or b.serial_heavy)
 from taichi.lang import impl
 assert impl.current_cfg().cpu_max_num_threads == threads   # the runtime's own count
+e.set_relaxation(relaxation)
 for wall in range(4):
     e.set_wall_servo(wall, 1e5, max_speed=0.2, approach_factor=5.0)
 walls = 0
@@ -53,14 +55,14 @@ SMALL, PAPER = (8, 12), (20, 35)   # 96 clumps (3,072 member disks); 700 (22,400
 
 
 def _runs(tmp_path, cycles, threads=(1, 2, 3), src=ROOT, boundary="walls", loops="default",
-          lattice=SMALL):
+          lattice=SMALL, relaxation="damped"):
     script = tmp_path / "run.py"
     script.write_text(_RUN)
     out, info = {}, {}
     for t in threads:
         path = tmp_path / f"state{t}.npz"
         run = subprocess.run([sys.executable, str(script), str(t), str(cycles), str(path),
-                              boundary, loops, *map(str, lattice)],
+                              boundary, loops, *map(str, lattice), relaxation],
                              capture_output=True, text=True, cwd=src, timeout=900,
                              env={**os.environ, "PYTHONPATH": str(src)})
         assert run.returncode == 0, run.stderr
@@ -108,6 +110,14 @@ def test_periodic_cell_is_bit_identical_at_1_and_2_threads(tmp_path):
     state after 1,000 cycles are the same bit for bit at 1 and 2 threads."""
     out, info = _runs(tmp_path, 1000, threads=(1, 2), boundary="periodic")
     assert info[1]["walls"] == 4 and info[1]["contacts"] > 150 and info[1]["rebuilds"] > 1
+    _same_runs(out, info, (2,))
+
+
+def test_fire_relaxation_is_bit_identical_at_1_and_2_threads(tmp_path):
+    """The clumps under FIRE (`fire.py`): its power and norms are summed by blocks of
+    bodies, so the state after 1,000 cycles is the same bit for bit at 1 and 2 threads."""
+    out, info = _runs(tmp_path, 1000, threads=(1, 2), relaxation="fire")
+    assert info[1]["walls"] >= 2 and info[1]["contacts"] > 150 and info[1]["rebuilds"] > 1
     _same_runs(out, info, (2,))
 
 

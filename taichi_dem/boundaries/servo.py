@@ -51,21 +51,29 @@ class Faces:
         p = e.par
         area = self.length(e, wall) * p.thickness[None]
         error = self.target[wall] - self.force[wall] / area
-        width = e._rel(self.pos[RIGHT] - self.pos[LEFT])
-        height = e._rel(self.pos[TOP] - self.pos[BOTTOM])
-        extent = height if wall >= BOTTOM else width
-        vmax = p.max_wall_speed[None] * extent / ti.max(width, height)
+        vmax = self.speed_cap(e, wall)
         speed = vmax * e._sign(error)
-        if self.stiffness[wall] == 0:   # no grain touches the face: approach faster
-            vmax *= p.approach_factor[None]
-            speed *= p.approach_factor[None]
-        else:
+        if self.stiffness[wall] != 0:
             speed = p.servo_alpha[None] * area * error / (self.stiffness[wall] * dt)
         speed = ti.min(ti.max(speed, -vmax), vmax)
         inward = 1.0
         if wall == RIGHT or wall == TOP:
             inward = -1.0
         return inward * speed
+
+    @ti.func
+    def speed_cap(self, e: ti.template(), wall):
+        """The servo's speed cap (m/s): max_wall_speed for the faces of the longer side,
+        scaled with the extent for the others, times approach_factor while no grain
+        touches the face."""
+        p = e.par
+        width = e._rel(self.pos[RIGHT] - self.pos[LEFT])
+        height = e._rel(self.pos[TOP] - self.pos[BOTTOM])
+        extent = height if wall >= BOTTOM else width
+        vmax = p.max_wall_speed[None] * extent / ti.max(width, height)
+        if self.stiffness[wall] == 0:   # no grain touches the face: approach faster
+            vmax *= p.approach_factor[None]
+        return vmax
 
     @ti.func
     def gap(self, e: ti.template(), p, wall):
