@@ -219,7 +219,7 @@ class Engine:
         return PairList(self.nd, capacity, slots, self.real, self.cell_size, self.grid_cells,
                         self.with_scale, self.clumped, self.nb, group_capacity,
                         serial=(b.serial_light, b.serial_heavy), with_normal=self.shape.keeps_normal,
-                        pos_real=self.pos_real, periodic=self.periodic)
+                        pos_real=self.pos_real, grid=self.domain.grid)
 
     def rebuild(self):
         """Rebuild the grid and pair list, growing the capacity on overflow."""

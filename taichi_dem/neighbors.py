@@ -21,7 +21,7 @@ of each pair are carried from the old list to the new one at every rebuild.
 import numpy as np
 import taichi as ti
 
-from . import periodic
+from .grid import BoxGrid
 
 
 @ti.data_oriented
@@ -33,14 +33,15 @@ class PairList:
     with_normal: allocate a per-pair contact normal (ellipses: the last step's normal,
     (0, 0) while not in contact, starts the next step's Newton iteration).
     cells: (nx, ny) grid capacity; disks outside it are clipped to the border cells.
-    periodic: the grid of a periodic cell (`build`'s `cell` and `used`).
+    grid: the grid's topology, the boundary's part (`grid.py`: `BoxGrid`, `CellGrid`, whose
+    `build` reads `cell` and `used`).
     real: the type of the contact history; pos_real: the type of positions (default real).
     """
 
     def __init__(self, n, capacity, slots, real, cell_size, cells, with_scale, clumped,
                  n_bodies=0, group_capacity=16, serial=(False, False), with_normal=False,
-                 pos_real=None, periodic=False):
-        self.periodic = periodic
+                 pos_real=None, grid=None):
+        self.grid = grid or BoxGrid()
         self.n, self.capacity, self.slots, self.real = n, capacity, slots, real
         self.pos_real = pos_real or real
         self.serial_light, self.serial_heavy = serial   # run loops serially (see engine)
@@ -64,9 +65,7 @@ class PairList:
         if with_normal:
             self.normal = ti.Vector.field(2, real, slots)
             self.new_normal = ti.Vector.field(2, real, (n, capacity))
-        if periodic:   # the partner's image, 3 (kx + 1) + (ky + 1) (`_separation`)
-            self.image = ti.field(ti.i8, slots)
-            self.new_image = ti.field(ti.i32, (n, capacity))
+        self.grid.allocate(self, n, capacity, slots)   # a periodic pair's image
         if with_scale:
             self.scale = ti.field(real, slots)   # kN_disk / kN_grain
             self.new_scale = ti.field(real, (n, capacity))
@@ -98,41 +97,13 @@ class PairList:
             for s in self.scale:
                 self.scale[s] = 1.0
 
-    @ti.func
-    def _cell(self, p, origin, cell, used):
-        """Grid cell (cx, cy) of point p: of the box grid from `origin` (clipped), or of
-        the periodic cell `cell` = (Lx, Ly, tilt) divided into `used` cells."""
-        nx, ny = ti.static(self.cells)
-        cx, cy = 0, 0
-        if ti.static(self.periodic):
-            sx, sy = periodic.fractional(p, origin, ti.Vector([cell[0], cell[1]]), cell[2])
-            cx = ti.min(int((sx - ti.floor(sx)) * used[0]), used[0] - 1)
-            cy = ti.min(int((sy - ti.floor(sy)) * used[1]), used[1] - 1)
-        else:
-            cx = ti.min(ti.max(int(ti.floor((p[0] - origin[0]) / self.cell_size)), 0), nx - 1)
-            cy = ti.min(ti.max(int(ti.floor((p[1] - origin[1]) / self.cell_size)), 0), ny - 1)
-        return cx, cy
-
-    @ti.func
-    def _separation(self, d, cell):
-        """Separation d of two disks, at the nearest image in a periodic cell, and the
-        image's whole cell vectors (`periodic.image_numbers`; 0 with walls) packed into
-        one number, 3 (kx + 1) + (ky + 1)."""
-        code = 4
-        if ti.static(self.periodic):
-            size = ti.Vector([cell[0], cell[1]])
-            kx, ky = periodic.image_numbers(d, size, cell[2])
-            d -= periodic.lattice_vector(kx, ky, size, cell[2])
-            code = periodic.image_code(kx, ky)
-        return d, code
-
     @ti.kernel
     def build(self, pos: ti.template(), radius: ti.template(), body: ti.template(),
               origin: ti.types.vector(2, float), skin: float, cell: ti.types.vector(3, float),
               used: ti.types.vector(2, ti.i32), shape: ti.template()):
         """Bin disks, find pairs closer than r_i + r_j + skin (and that the member shape
         `shape` lists, if it `tightens_list`: `shapes.py`), carry history. No commit.
-        cell, used: the periodic cell (Lx, Ly, tilt) and its grid (`_cell`; unused with walls)."""
+        cell, used: the periodic cell (Lx, Ly, tilt) and its grid (`grid.py`; unused with walls)."""
         nx, ny = ti.static(self.cells)
         ti.loop_config(serialize=self.serial_light)
         for c in range(nx * ny):
@@ -140,7 +111,7 @@ class PairList:
             self.cell_fill[c] = 0
         ti.loop_config(serialize=self.serial_light)
         for i in range(self.n):
-            cx, cy = self._cell(pos[i], origin, cell, used)
+            cx, cy = self.grid.cell(self, pos[i], origin, cell, used)
             c = cx * ny + cy
             self.cell_of[i] = c
             self.new_rev_count[i] = 0
@@ -159,13 +130,11 @@ class PairList:
         self.overflow[None] = 0
         ti.loop_config(serialize=self.serial_heavy)
         for i in range(self.n):
-            cx, cy = self._cell(pos[i], origin, cell, used)
+            cx, cy = self.grid.cell(self, pos[i], origin, cell, used)
             m = 0
             for dx in ti.static(range(-1, 2)):
                 for dy in ti.static(range(-1, 2)):
-                    gx, gy = cx + dx, cy + dy
-                    if ti.static(self.periodic):
-                        gx, gy = (gx + used[0]) % used[0], (gy + used[1]) % used[1]
+                    gx, gy = self.grid.neighbour(cx + dx, cy + dy, used)
                     if 0 <= gx < nx and 0 <= gy < ny:
                         c = gx * ny + gy
                         for s in range(self.cell_start[c], self.cell_start[c] + self.cell_count[c]):
@@ -174,12 +143,11 @@ class PairList:
                             if ti.static(self.clumped):
                                 other_body = body[j] != body[i]
                             reach = radius[i] + radius[j] + skin
-                            d, code = self._separation(pos[j] - pos[i], cell)
+                            d, code = self.grid.separation(pos[j] - pos[i], cell)
                             if j > i and other_body and d.norm_sqr() < reach * reach:
                                 if m < self.capacity:
                                     self.new_partner[i, m] = j
-                                    if ti.static(self.periodic):
-                                        self.new_image[i, m] = code
+                                    self.grid.keep(self, i, m, code)
                                 else:
                                     self.overflow[None] = 1
                                 m += 1
@@ -189,24 +157,15 @@ class PairList:
                 k = 0
                 for a in range(m):
                     j = self.new_partner[i, a]
-                    d, _ = self._separation(pos[j] - pos[i], cell)
+                    d, _ = self.grid.separation(pos[j] - pos[i], cell)
                     if shape.lists(i, j, d):
                         self.new_partner[i, k] = j
-                        if ti.static(self.periodic):
-                            self.new_image[i, k] = self.new_image[i, a]
+                        self.grid.move(self, i, k, a)
                         k += 1
                 m = k
             self.new_count[i] = m
             # sorted by partner index: a deterministic order for the force sums
-            if ti.static(self.periodic):   # each partner's image travels with it
-                for a in range(m):
-                    self.new_partner[i, a] = self.new_partner[i, a] * 16 + self.new_image[i, a]
-                self._sort_row(self.new_partner, i, m)
-                for a in range(m):
-                    self.new_image[i, a] = self.new_partner[i, a] % 16
-                    self.new_partner[i, a] = self.new_partner[i, a] // 16
-            else:
-                self._sort_row(self.new_partner, i, m)
+            self.grid.sort(self, i, m)   # each partner's image travels with it
             # carry shear history (and stiffness scale) of pairs already listed
             for a in range(m):
                 j = self.new_partner[i, a]
@@ -315,8 +274,7 @@ class PairList:
                     self.group[s] = self.new_group[i, a]
                 if ti.static(self.with_normal):
                     self.normal[s] = self.new_normal[i, a]
-                if ti.static(self.periodic):
-                    self.image[s] = ti.cast(self.new_image[i, a], ti.i8)
+                self.grid.commit(self, s, i, a)
 
     def rows(self, values, fill=0):
         """A pair array (`partner`, `shear`, `scale`, `group` or `normal`) as NumPy rows

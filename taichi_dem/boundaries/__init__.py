@@ -2,6 +2,7 @@
 both `servo.Faces` with one servo. A boundary supplies, to the loops that call it:
 
 - `contacts`: the walls grains touch (4, or 0 in a cell);
+- `grid`: the pair list's grid topology (`grid.py`: `BoxGrid`, `CellGrid`);
 - at a rebuild, `grid_frame(e)` (the pair list's grid origin, cell and cells used) and
   `after_rebuild(e, pl)`; after a state load, `after_load(e, pl)`;
 - per cycle (`ti.func`s): `begin_cycle` (its motion before the bodies', and the affine

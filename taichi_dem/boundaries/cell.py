@@ -16,6 +16,7 @@ from .. import periodic
 from ..backend import CELL_BLOCK
 from ..faces import LEFT, RIGHT, BOTTOM, TOP
 from ..forces import disk_forces
+from ..grid import CellGrid
 from .servo import Faces
 
 
@@ -30,6 +31,7 @@ class PeriodicCell(Faces):
 
     def __init__(self, e):
         super().__init__(e)
+        self.grid = CellGrid()   # the pair list's grid topology
         real, pos = e.real, e.pos_real
         self.pos_real = pos
         self.tilt = ti.field(pos, ())             # x offset of the images above, m

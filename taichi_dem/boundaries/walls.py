@@ -14,6 +14,7 @@ import taichi as ti
 from ..contact_law import tangent, cross2, normal_force, tangential_force
 from ..faces import LEFT, BOTTOM, INWARD
 from ..forces import arm, disk_forces, surface_velocity, wall_arm
+from ..grid import BoxGrid
 from .servo import Faces
 
 
@@ -24,6 +25,7 @@ class Walls(Faces):
 
     def __init__(self, e):
         super().__init__(e)
+        self.grid = BoxGrid()   # the pair list's grid topology
         nd, real = e.nd, e.real
         self.shear = ti.field(real, (nd, 4))
         # ordered wall sums: the disks that may touch a wall before the next rebuild
