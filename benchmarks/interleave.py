@@ -4,9 +4,10 @@
         DIR[=LABEL[:CAPACITY]] ...
 
 SCENE: a disk count of a benchmark packing (2000, 20000, 64000), ``clumps`` (the dense
-2000 x 20 clump sample) or ``lattice`` (700 clumps of a2 = 3, 22,400 member disks,
+2000 x 20 clump sample), ``lattice`` (700 clumps of a2 = 3, 22,400 member disks,
 `lattice_clumps.py`; with ``--update-every 1 --servo 1e5`` every reduction of a
-protocol cycle runs). Each DIR holds a ``taichi_dem/`` package, e.g. a checkout of
+protocol cycle runs) or ``sample:DIR``, the equilibrium of an exact-ellipse biaxial
+sample (DIR/grains.csv and DIR/states/equilibrium_state.npz of `taichi-dem biaxial`). Each DIR holds a ``taichi_dem/`` package, e.g. a checkout of
 another commit (``git worktree add /tmp/base <commit>``); it is copied and imported
 under its own name, so all variants share one Taichi runtime and one machine state.
 Rounds alternate between the variants, so the drift of a shared machine hits all of
@@ -36,6 +37,17 @@ def load_variant(src, name, workdir):
     return tuple(importlib.import_module(f"{name}.{m}") for m in ("engine", "scene", "runtime"))
 
 
+def ellipse_sample(folder):
+    """The Assembly of exact ellipses and the box of a biaxial sample's equilibrium."""
+    import numpy as np
+    from taichi_dem import Assembly
+    grains = np.genfromtxt(Path(folder) / "grains.csv", delimiter=",", names=True)
+    state = np.load(Path(folder) / "states" / "equilibrium_state.npz")
+    assembly = Assembly.ellipses(state["x"], state["angle"], grains["semi_major"],
+                                 grains["semi_minor"])
+    return assembly, tuple(float(b) for b in state["wall_pos"])
+
+
 def parse_variant(text):
     src, _, rest = text.partition("=")
     label, _, cap = rest.partition(":")
@@ -44,7 +56,8 @@ def parse_variant(text):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("scene", help="disk count of a benchmark packing, 'clumps' or 'lattice'")
+    ap.add_argument("scene", help="disk count of a benchmark packing, 'clumps', 'lattice' or "
+                                  "'sample:DIR'")
     ap.add_argument("variants", nargs="+", help="DIR[=LABEL[:CAPACITY]]")
     ap.add_argument("--rounds", type=int, default=40)
     ap.add_argument("--steps", type=int, default=None, help="steps per round (default 3e6 / disks)")
@@ -55,7 +68,10 @@ def main(argv=None):
     ap.add_argument("--servo", type=float, default=0.0,
                     help="servo the four walls to this stress, Pa (0: fixed walls)")
     a = ap.parse_args(argv)
-    if a.scene == "lattice":
+    if a.scene.startswith("sample:"):
+        assembly, box = ellipse_sample(a.scene[len("sample:"):])
+        dt, skin = None, 0.3
+    elif a.scene == "lattice":
         from benchmarks.lattice_clumps import lattice_clumps
         assembly, box = lattice_clumps()
         dt, skin = None, 0.3
