@@ -27,9 +27,11 @@ import study  # noqa: E402
 from study.measures import isotropy, pair_difference  # noqa: E402
 
 DOCS = ("README.md", "docs/paper_results.md", "docs/periodic.md", "docs/ellipses.md",
-        "docs/fabric.md")
+        "docs/fabric.md", "docs/protocol_speed.md")
 PAPER = "docs/paper_results"
 PERIODIC = "docs/periodic_results"
+FIRE = "docs/fire_runs"
+ELLIPSES = "docs/ellipses_2000"
 REGION = re.compile(r"(<!-- generated: ([\w.-]+) -->\n)(.*?)(<!-- end -->)", re.S)
 MPA = 1e-6
 
@@ -243,6 +245,71 @@ def ellipse_speed():
     return markdown([head, "ellipse", "32-disk clump"], body)
 
 
+# --------------------------------------------------------------------------- FIRE
+PREPARATION = ("compaction", "closing", "confinement")
+
+
+def orientation_order(contacts_csv, case):
+    """S of the grains in ``contacts_csv`` (those with a contact), their major axes
+    alpha = theta_a + theta - pi/2 (docs/conventions.md) from each grain's first contact."""
+    import numpy as np
+    from taichi_dem.fabric import orientation_order as order
+    cols = study.read_csv_columns(contacts_csv)
+    grain = np.concatenate([cols["a"], cols["b"]]).astype(int)
+    alpha = np.concatenate([cols["theta_a"], cols["theta_b"]]) + np.tile(cols["theta"], 2) - np.pi / 2
+    _, first = np.unique(grain, return_index=True)
+    return order(alpha[first], case)[0]
+
+
+def _fire_line(damped, fire):
+    """One table line: the damped sample folder beside the FIRE one."""
+    runs = []
+    for folder in (damped, fire):
+        s = json.loads((folder / "summary.json").read_text())
+        runs.append(dict(s=s, cycles=sum(s["cycles"].get(p, 0) for p in PREPARATION),
+                         order=orientation_order(folder / "contacts.csv", s["case"]),
+                         iso=isotropy(s["E1"], s["E2"])))
+    d, f = runs
+    loose = "affine" if f["s"]["scene"]["protocol"]["fire_affine_speed"] > 0 else "walls"
+    return [f"{d['s']['shape']} {d['s']['a2']} / {d['s']['case']} / {d['s']['seed']}", loose,
+            f"{d['cycles']:,} / {f['cycles']:,} ({d['cycles'] / f['cycles']:.1f}x)",
+            f"{d['s']['porosity']:.4f} / {f['s']['porosity']:.4f}",
+            f"{d['s']['coordination']:.2f} / {f['s']['coordination']:.2f}",
+            f"{d['order']:.3f} / {f['order']:.3f}",
+            f"{d['s']['E1'] * MPA:.2f} / {f['s']['E1'] * MPA:.2f} ({pct(f['s']['E1'] / d['s']['E1'] - 1)})",
+            f"{d['s']['E2'] * MPA:.2f} / {f['s']['E2'] * MPA:.2f} ({pct(f['s']['E2'] / d['s']['E2'] - 1)})",
+            f"{pct(d['iso'])} / {pct(f['iso'])}"]
+
+
+def fire_2000():
+    """Damped / FIRE preparation sample by sample, 2,000 grains (docs/fire_runs)."""
+    body = []
+    for folder in sorted((ROOT / FIRE).glob("*/*")):
+        if not (folder / "summary.json").exists():
+            continue
+        damped = ROOT / (ELLIPSES if "ellipse" in folder.name else PAPER) / "samples" / folder.name
+        if (damped / "summary.json").exists():
+            body.append(_fire_line(damped, folder))
+    return markdown(["shape a2 / case / seed", "FIRE's loose stage", "preparation cycles",
+                     "porosity", "Z", "S", "E1 (MPa)", "E2 (MPa)", "isotropy"], body)
+
+
+def fire_same_load():
+    """One scene prepared both ways side by side on one machine (docs/fire_runs/same_load)."""
+    body = []
+    for name in ("damped", "fire"):
+        s = json.loads((ROOT / FIRE / "same_load" / name / "summary.json").read_text())
+        t, c = s["timings"], s["cycles"]
+        prep = sum(t.get(p + "_s", 0.0) for p in PREPARATION)
+        cycles = sum(c.get(p, 0) for p in PREPARATION)
+        tests = t["E2_test_s"] + t["E1_test_s"]
+        body.append([name, f"{cycles:,}", f"{prep:.0f}", f"{1e3 * prep / cycles:.2f}",
+                     f"{tests:.0f}", f"{s['wall_time_s']:.0f}", f"{s['porosity']:.4f}",
+                     f"{s['E1'] * MPA:.2f}", f"{s['E2'] * MPA:.2f}"])
+    return markdown(["relaxation", "preparation cycles", "preparation s", "ms per cycle",
+                     "E2 + E1 tests s", "whole s", "porosity", "E1 (MPa)", "E2 (MPa)"], body)
+
+
 # --------------------------------------------------------------------------- fabric
 def fabric_runs():
     """The protocol choices at 500 grains (scripts/fabric_study.py --table)."""
@@ -329,7 +396,7 @@ def readme_results():
 TABLES = {f.__name__: f for f in (
     paper_trends, paper_seeds, paper_porosity, periodic_500, periodic_2000, periodic_anisotropy,
     periodic_eq7, periodic_layer, ellipses_2000, ellipse_speed, fabric_runs, fig4_500,
-    fig4_2000, readme_results)}
+    fig4_2000, readme_results, fire_2000, fire_same_load)}
 
 
 # --------------------------------------------------------------------------- regions
