@@ -5,11 +5,12 @@ pre-compaction speed.
         [--shape clump] [--relaxations damped fire] [--speeds 0] [--seed 0]
         [--threads 2] [--json]
 
-For each `protocol.relaxation` and `protocol.affine_speed` (0: servo walls only) it runs
+For each `protocol.relaxation` and `protocol.affine_speed` (0: servo walls only; the damped
+protocol's: FIRE's loose stage is `fire_affine_speed`, the scene's default) it runs
 `prepare_sample` on the same scene in a subprocess of its own and prints one table row:
 cycles and wall time of each phase (compaction of the disks, closing across the grains
-in cases 2 and 3, confinement), the time per cycle, and the equilibrated sample's
-porosity, coordination number and orientation order S. See docs/protocol_speed.md.
+in cases 2 and 3, confinement), the time per cycle, the grains' pair-list rebuilds (closing and confinement), and the
+equilibrated sample's porosity, coordination number and orientation order S. See docs/protocol_speed.md.
 """
 import argparse
 import json
@@ -29,7 +30,7 @@ e = s.engine
 order = orientation_order(e.angle.to_numpy(), scene.grains.case)[0] if e.nb else 0.0
 print("RESULT " + json.dumps(dict(cycles=s.cycles, timings=s.timings,
       porosity=measure.porosity(e), coordination=2 * len(measure.grain_pairs(e)) / e.nb,
-      order=order, wall_s=time.perf_counter() - t0)))
+      order=order, rebuilds=e.rebuilds, wall_s=time.perf_counter() - t0)))
 """
 PHASES = ("compaction", "closing", "confinement")
 
@@ -66,15 +67,16 @@ def main(argv=None):
     print(f"{a.grains} {a.shape}s, a2 = {a.a2}, case {a.case}, seed {a.seed}, "
           f"{a.threads} threads; per phase: cycles / s\n")
     print("| relaxation | affine_speed (m/s) | compaction | closing | confinement | total cycles "
-          "| total s | ms per cycle | porosity | Z | S |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "| total s | ms per cycle | rebuilds | porosity | Z | S |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         c, t = r["cycles"], r["timings"]
         cells = [f"{c[p]:,} / {t[p + '_s']:.1f}" if p in c else "-" for p in PHASES]
         total = sum(c.values())
         seconds = sum(t.get(p + "_s", 0.0) for p in PHASES)
         print(f"| {r['relaxation']} | {r['affine_speed']:g} | " + " | ".join(cells) +
-              f" | {total:,} | {seconds:.1f} | {1e3 * seconds / total:.3f} | {r['porosity']:.4f} "
+              f" | {total:,} | {seconds:.1f} | {1e3 * seconds / total:.3f} | {r['rebuilds']:,} "
+              f"| {r['porosity']:.4f} "
               f"| {r['coordination']:.2f} | {r['order']:.3f} |")
 
 

@@ -310,6 +310,23 @@ def fire_same_load():
                      "E2 + E1 tests s", "whole s", "porosity", "E1 (MPa)", "E2 (MPa)"], body)
 
 
+def fire_quiet():
+    """The issue's sample, damped (docs/paper_results) and FIRE (docs/fire_runs/quiet), each
+    alone on a quiet machine, one thread: the phases' cycles and seconds."""
+    name = "a2_3.0_case_2_clump_seed_1"
+    runs = [json.loads((ROOT / folder / "summary.json").read_text()) for folder in
+            (f"{PAPER}/samples/{name}", f"{FIRE}/quiet/{name}")]
+    body = []
+    for phase in PREPARATION:
+        body.append([phase] + [f"{r['cycles'][phase]:,} / {r['timings'][phase + '_s']:.0f}"
+                               for r in runs])
+    for test in ("E2_test", "E1_test", "full_test"):
+        body.append([test.replace("_", " ")] + [f"{r['timings'][test + '_s']:.0f}" for r in runs])
+    body.append(["whole protocol, s"] + [f"**{r['wall_time_s']:.0f}**" for r in runs])
+    body.append(["damped / FIRE, whole protocol", f"**{runs[0]['wall_time_s'] / runs[1]['wall_time_s']:.2f}x**", ""])
+    return markdown(["a2 = 3.0, case 2, seed 1, 32-disk clumps (cycles / s)", "damped", "FIRE"], body)
+
+
 # --------------------------------------------------------------------------- fabric
 def fabric_runs():
     """The protocol choices at 500 grains (scripts/fabric_study.py --table)."""
@@ -396,7 +413,7 @@ def readme_results():
 TABLES = {f.__name__: f for f in (
     paper_trends, paper_seeds, paper_porosity, periodic_500, periodic_2000, periodic_anisotropy,
     periodic_eq7, periodic_layer, ellipses_2000, ellipse_speed, fabric_runs, fig4_500,
-    fig4_2000, readme_results, fire_2000, fire_same_load)}
+    fig4_2000, readme_results, fire_2000, fire_same_load, fire_quiet)}
 
 
 # --------------------------------------------------------------------------- regions
