@@ -284,7 +284,7 @@ def _fire_line(damped, fire):
 def fire_2000():
     """Damped / FIRE preparation sample by sample, 2,000 grains (docs/fire_runs)."""
     body = []
-    for folder in sorted((ROOT / FIRE).glob("*/*")):
+    for folder in sorted(f for sub in ("samples", "walls") for f in (ROOT / FIRE / sub).glob("*")):
         if not (folder / "summary.json").exists():
             continue
         damped = ROOT / (ELLIPSES if "ellipse" in folder.name else PAPER) / "samples" / folder.name
