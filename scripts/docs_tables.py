@@ -271,7 +271,8 @@ def _fire_line(damped, fire):
                          iso=isotropy(s["E1"], s["E2"])))
     d, f = runs
     loose = "affine" if f["s"]["scene"]["protocol"]["fire_affine_speed"] > 0 else "walls"
-    return [f"{d['s']['shape']} {d['s']['a2']} / {d['s']['case']} / {d['s']['seed']}", loose,
+    cell = ", cell" if d["s"].get("boundary") == "periodic" else ""
+    return [f"{d['s']['shape']} {d['s']['a2']} / {d['s']['case']} / {d['s']['seed']}{cell}", loose,
             f"{d['cycles']:,} / {f['cycles']:,} ({d['cycles'] / f['cycles']:.1f}x)",
             f"{d['s']['porosity']:.4f} / {f['s']['porosity']:.4f}",
             f"{d['s']['coordination']:.2f} / {f['s']['coordination']:.2f}",
@@ -284,10 +285,14 @@ def _fire_line(damped, fire):
 def fire_2000():
     """Damped / FIRE preparation sample by sample, 2,000 grains (docs/fire_runs)."""
     body = []
-    for folder in sorted(f for sub in ("samples", "walls") for f in (ROOT / FIRE / sub).glob("*")):
+    for folder in sorted(f for sub in ("samples", "walls", "periodic")
+                         for f in (ROOT / FIRE / sub).glob("*")):
         if not (folder / "summary.json").exists():
             continue
-        damped = ROOT / (ELLIPSES if "ellipse" in folder.name else PAPER) / "samples" / folder.name
+        study_dir = ELLIPSES if "ellipse" in folder.name else PAPER
+        if folder.parent.name == "periodic":
+            study_dir = f"{PERIODIC}/periodic_2000"
+        damped = ROOT / study_dir / "samples" / folder.name
         if (damped / "summary.json").exists():
             body.append(_fire_line(damped, folder))
     return markdown(["shape a2 / case / seed", "FIRE's loose stage", "preparation cycles",
