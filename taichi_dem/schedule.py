@@ -38,8 +38,8 @@ def launch(e, left):
     increment = e.affine_rate * e.dt_value   # a cycle's affine strain
     refresh = 0
     if e.backend.serial_cycles:
-        out = serial_cycles(e, e.pairs, e.frictional, affine, e.relaxing, int(e._pending), e.cycle, left,
-                            e._affine_shrink, increment, e.skin, e.reach)
+        out = serial_cycles(e, e.pairs, e.frictional, affine, e.relaxing, int(e._pending),
+                            e.cycle, left, e._affine_shrink, increment, e.skin, e.reach)
         (done, refresh), stopped = divmod(out // 2, 2), out % 2
         if compaction:
             for _ in range(done):   # the kernel's own sums
@@ -83,8 +83,8 @@ def cycles(e: ti.template(), pl: ti.template(), friction: ti.template(), gather:
     loops, and Python's launch cost is paid once): body update, the Eq. 1 stiffness
     update if `with_stiffness` (n = 1), contact forces. gather: the first body update
     must add the partner sides of the last forces. Stops after a body update that needs
-    a rebuild, before its forces. Returns 2 * (body updates done) + 1 if it stopped for
-    a rebuild."""
+    a rebuild, before its forces. fire: FIRE in place of damping (`fire.py`). Returns
+    2 * (body updates done) + 1 if it stopped for a rebuild."""
     e.moved[None] = 0
     e.stop[None] = 0
     e.done[None] = 0
@@ -98,13 +98,15 @@ def cycles(e: ti.template(), pl: ti.template(), friction: ti.template(), gather:
 
 @ti.kernel
 def serial_cycles(e: ti.template(), pl: ti.template(), friction: ti.template(),
-                  affine: ti.template(), fire: ti.template(), gather: ti.i32, first: ti.i32, n: ti.i32, shrink: ti.f64,
-                  increment: ti.f64, skin: ti.f64, reach: ti.f64) -> ti.i32:
+                  affine: ti.template(), fire: ti.template(), gather: ti.i32, first: ti.i32,
+                  n: ti.i32, shrink: ti.f64, increment: ti.f64, skin: ti.f64,
+                  reach: ti.f64) -> ti.i32:
     """`cycles` where every loop is serial: up to `n` cycles from cycle `first`, looped at
     run time (one copy of the cycle's code, any n), stopping after a body update that
     needs a rebuild or a contact the shape could not resolve (`failed`); the Eq. 1 update
     in the cycles that end on a multiple of `update_every`. gather (0/1): the first body
-    update must add the partner sides of the last forces. The walls' affine compaction:
+    update must add the partner sides of the last forces; fire: as `cycles`. The walls'
+    affine compaction:
     `shrink`, the strain since the last rebuild, grows by `increment` a cycle and sets
     the Verlet criterion (`verlet_half`, skin and reach in m); before a cycle that would
     leave it below COMPACTION_FLOOR skins, the launch stops for a rebuild (not right
