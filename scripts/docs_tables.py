@@ -249,6 +249,12 @@ def ellipse_speed():
 PREPARATION = ("compaction", "closing", "confinement")
 
 
+def preparation(summary):
+    """(cycles, seconds) of a sample summary's preparation phases."""
+    return (sum(summary["cycles"].get(p, 0) for p in PREPARATION),
+            sum(summary["timings"].get(p + "_s", 0.0) for p in PREPARATION))
+
+
 def orientation_order(contacts_csv, case):
     """S of the grains in ``contacts_csv`` (those with a contact), their major axes
     alpha = theta_a + theta - pi/2 (docs/conventions.md) from each grain's first contact."""
@@ -266,7 +272,7 @@ def _fire_line(damped, fire):
     runs = []
     for folder in (damped, fire):
         s = json.loads((folder / "summary.json").read_text())
-        runs.append(dict(s=s, cycles=sum(s["cycles"].get(p, 0) for p in PREPARATION),
+        runs.append(dict(s=s, cycles=preparation(s)[0],
                          order=orientation_order(folder / "contacts.csv", s["case"]),
                          iso=isotropy(s["E1"], s["E2"])))
     d, f = runs
@@ -304,9 +310,8 @@ def fire_same_load():
     body = []
     for name in ("damped", "fire"):
         s = json.loads((ROOT / FIRE / "same_load" / name / "summary.json").read_text())
-        t, c = s["timings"], s["cycles"]
-        prep = sum(t.get(p + "_s", 0.0) for p in PREPARATION)
-        cycles = sum(c.get(p, 0) for p in PREPARATION)
+        t = s["timings"]
+        cycles, prep = preparation(s)
         tests = t["E2_test_s"] + t["E1_test_s"]
         body.append([name, f"{cycles:,}", f"{prep:.0f}", f"{1e3 * prep / cycles:.2f}",
                      f"{tests:.0f}", f"{s['wall_time_s']:.0f}", f"{s['porosity']:.4f}",

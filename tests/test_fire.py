@@ -43,9 +43,9 @@ def net_forces(e):
     return net, pc
 
 
-def equilibrium_from_contacts(e):
-    """(unbalanced force ratio, largest relative face stress error) from the contacts."""
-    net, pc = net_forces(e)
+def equilibrium_from_contacts(e, net, pc):
+    """(unbalanced force ratio, largest relative face stress error) from the contacts
+    (`net_forces`)."""
     ratio = np.mean(np.linalg.norm(net, axis=1)) / np.mean(np.hypot(pc["fn"], pc["ft"]))
     if e.periodic:
         stress = np.diag(measure.contact_stress(e))   # compression positive
@@ -63,11 +63,13 @@ def equilibrium_from_contacts(e):
 def test_fire_prepares_to_the_damped_criteria(shape, boundary):
     sample = prepare_sample(scene(shape, boundary, n=80 if boundary == "periodic" else 40))
     e = sample.engine
-    ratio, error = equilibrium_from_contacts(e)
+    net, pc = net_forces(e)
+    ratio, error = equilibrium_from_contacts(e, net, pc)
     p = sample.scene.protocol
     assert ratio < 1.001 * p.force_ratio
     assert error < 1.001 * p.stress_tolerance
-    assert np.allclose(net_forces(e)[0], e.f.to_numpy(), rtol=0, atol=1e-6 * np.abs(e.f.to_numpy()).max() + 1e-9)
+    f = e.f.to_numpy()
+    assert np.allclose(net, f, rtol=0, atol=1e-6 * np.abs(f).max() + 1e-9)
     assert not e.relaxing and e.par.dt[None] == e.dt   # the strain tests run damped
 
 
