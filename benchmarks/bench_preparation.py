@@ -2,11 +2,12 @@
 pre-compaction speed.
 
     python -m benchmarks.bench_preparation [--grains 500] [--a2 3.0] [--case 1]
-        [--shape clump] [--relaxations damped fire] [--speeds 0] [--seed 0]
-        [--threads 2] [--json]
+        [--shape clump] [--relaxations damped fire] [--speeds 0] [--skins 0.3]
+        [--seed 0] [--threads 2] [--json]
 
-For each `protocol.relaxation` and `protocol.affine_speed` (0: servo walls only; the damped
-protocol's: FIRE's loose stage is `fire_affine_speed`, the scene's default) it runs
+For each `protocol.relaxation`, `protocol.affine_speed` (0: servo walls only; the damped
+protocol's: FIRE's loose stage is `fire_affine_speed`, the scene's default) and
+`numerics.skin` (the Verlet skin, fraction of the smallest member radius) it runs
 `prepare_sample` on the same scene in a subprocess of its own and prints one table row:
 cycles and wall time of each phase (compaction of the disks, closing across the grains
 in cases 2 and 3, confinement), the time per cycle, the grains' pair-list rebuilds (closing and confinement), and the
@@ -49,6 +50,7 @@ def main(argv=None):
     ap.add_argument("--shape", default="clump")
     ap.add_argument("--relaxations", nargs="+", default=["damped", "fire"])
     ap.add_argument("--speeds", type=float, nargs="+", default=[0.0])
+    ap.add_argument("--skins", type=float, nargs="+", default=[0.3])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--json", action="store_true")
@@ -56,25 +58,27 @@ def main(argv=None):
     rows = []
     for relaxation in a.relaxations:
         for speed in a.speeds:
-            scene = {"grains": {"n": a.grains, "a2": a.a2, "case": a.case, "shape": a.shape},
-                     "numerics": {"threads": a.threads},
-                     "protocol": {"seed": a.seed, "affine_speed": speed,
-                                  "relaxation": relaxation}}
-            rows.append(dict(relaxation=relaxation, affine_speed=speed, **run(scene)))
+            for skin in a.skins:
+                scene = {"grains": {"n": a.grains, "a2": a.a2, "case": a.case, "shape": a.shape},
+                         "numerics": {"threads": a.threads, "skin": skin},
+                         "protocol": {"seed": a.seed, "affine_speed": speed,
+                                      "relaxation": relaxation}}
+                rows.append(dict(relaxation=relaxation, affine_speed=speed, skin=skin,
+                                 **run(scene)))
     if a.json:
         print(json.dumps(rows, indent=1))
         return
     print(f"{a.grains} {a.shape}s, a2 = {a.a2}, case {a.case}, seed {a.seed}, "
           f"{a.threads} threads; per phase: cycles / s\n")
-    print("| relaxation | affine_speed (m/s) | compaction | closing | confinement | total cycles "
+    print("| relaxation | affine_speed (m/s) | skin | compaction | closing | confinement | total cycles "
           "| total s | ms per cycle | rebuilds | porosity | Z | S |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         c, t = r["cycles"], r["timings"]
         cells = [f"{c[p]:,} / {t[p + '_s']:.1f}" if p in c else "-" for p in PHASES]
         total = sum(c.values())
         seconds = sum(t.get(p + "_s", 0.0) for p in PHASES)
-        print(f"| {r['relaxation']} | {r['affine_speed']:g} | " + " | ".join(cells) +
+        print(f"| {r['relaxation']} | {r['affine_speed']:g} | {r['skin']:g} | " + " | ".join(cells) +
               f" | {total:,} | {seconds:.1f} | {1e3 * seconds / total:.3f} | {r['rebuilds']:,} "
               f"| {r['porosity']:.4f} "
               f"| {r['coordination']:.2f} | {r['order']:.3f} |")

@@ -5,11 +5,11 @@ faces following the stress as they do under damping.
 
 Each cycle, before the bodies move, from the loads of the last force pass:
 - the power P = sum F.v + T w over the bodies;
-- P > 0: after N_DELAY such cycles in a row the time step grows by F_INC (to at most
+- P >= 0: after N_DELAY such cycles in a row the time step grows by F_INC (to at most
   `dt_max`) and the mixing alpha shrinks by F_ALPHA; the velocities turn towards the
   loads, v -> (1 - alpha) v + alpha |v| F / |F| (and w with |w| T / |T|), the norms
   taken over all bodies;
-- P <= 0: every velocity is zeroed, the time step falls by F_DEC (to at least DT_MIN of
+- P < 0: every velocity is zeroed, the time step falls by F_DEC (to at least DT_MIN of
   the engine's) and alpha starts again at ALPHA_START.
 Then the leapfrog step without damping at FIRE's time step (`par.dt`), which the walls'
 affine compaction holds fixed (its Verlet criterion counts the engine's time step).
@@ -21,25 +21,25 @@ import taichi as ti
 
 from .backend import GPU_BLOCKS
 
-N_DELAY = 20        # cycles of P > 0 before the time step grows
+N_DELAY = 20        # cycles of P >= 0 before the time step grows
 F_INC = 1.1         # time step growth factor
-F_DEC = 0.5         # time step cut at P <= 0
+F_DEC = 0.5         # time step cut at P < 0
 ALPHA_START = 0.25  # mixing after a reset
-F_ALPHA = 0.99      # mixing decay while P > 0
+F_ALPHA = 0.99      # mixing decay while P >= 0
 DT_MIN = 0.02       # smallest time step, fraction of the engine's
 CPU_BLOCKS = 64
 
 
 @ti.data_oriented
 class Fire:
-    """FIRE's state (time step, mixing, cycles of P > 0) and its per-cycle sums."""
+    """FIRE's state (time step, mixing, cycles of P >= 0) and its per-cycle sums."""
 
     def __init__(self, e):
         real = e.real
         self.dt = ti.field(real, ())
         self.alpha = ti.field(real, ())
-        self.positive = ti.field(ti.i32, ())      # cycles in a row with P > 0
-        self.resets = ti.field(ti.i32, ())        # cycles with P <= 0 since `start`
+        self.positive = ti.field(ti.i32, ())      # cycles in a row with P >= 0
+        self.resets = ti.field(ti.i32, ())        # cycles with P < 0 since `start`
         self.mix = ti.Vector.field(3, real, ())   # this cycle: keep, towards F, towards T
         self.dt_max = ti.field(real, ())
         self.dt_min = ti.field(real, ())
@@ -86,7 +86,7 @@ class Fire:
                 for blk in range(ti.static(self.blocks)):
                     s += self.sums[blk]
                 dt, alpha = self.dt[None], self.alpha[None]
-                if s[0] > 0:
+                if s[0] >= 0:   # no load (P = 0, nothing touches) is not uphill
                     self.positive[None] += 1
                     if self.positive[None] > N_DELAY and ti.static(grow):
                         dt = ti.min(dt * F_INC, self.dt_max[None])

@@ -138,6 +138,18 @@ def test_fire_keeps_to_its_time_step_bounds_and_damping_comes_back():
     assert e.par.dt[None] == e.dt and not e.relaxing
 
 
+def test_no_load_is_not_uphill():
+    """Grains that touch nothing have zero power: FIRE's time step grows to its cap and
+    nothing is reset (a zero power counted as uphill would keep it at its floor while a
+    periodic cell closes on grains out of contact)."""
+    e = loose_disks()
+    assert len(measure.pair_contacts(e)["a"]) == 0
+    e.set_relaxation("fire")
+    e.step(100)
+    assert e.fire.resets[None] == 0
+    assert math.isclose(float(e.fire.dt[None]), float(e.fire.dt_max[None]), rel_tol=1e-12)
+
+
 def test_relaxation_and_its_time_step_are_checked_before_any_work():
     from taichi_dem.scene import SceneError
     with pytest.raises(SceneError, match="protocol.relaxation"):
