@@ -26,11 +26,13 @@ sys.path.insert(1, str(ROOT))
 import study  # noqa: E402
 from study.measures import isotropy, pair_difference  # noqa: E402
 
+import protocol_tables  # noqa: E402
+from doc_format import markdown, pct  # noqa: E402
+
 DOCS = ("README.md", "docs/paper_results.md", "docs/periodic.md", "docs/ellipses.md",
         "docs/fabric.md", "docs/protocol_speed.md")
 PAPER = "docs/paper_results"
 PERIODIC = "docs/periodic_results"
-FIRE = "docs/fire_runs"
 ELLIPSES = "docs/ellipses_2000"
 REGION = re.compile(r"(<!-- generated: ([\w.-]+) -->\n)(.*?)(<!-- end -->)", re.S)
 MPA = 1e-6
@@ -50,10 +52,6 @@ def pick(rs, a2, case, shape="clump", seed=0):
     raise KeyError((a2, case, shape, seed))
 
 
-def pct(x, digits=1):
-    return f"{100 * x:.{digits}f} %"
-
-
 def mean(values):
     values = list(values)
     return sum(values) / len(values)
@@ -69,11 +67,6 @@ def ellipse_rows():
     """The exact-ellipse study's rows, every finished sample folder (its results.csv keeps
     only the samples run to 12 %)."""
     return list(_ellipse_rows())
-
-
-def markdown(head, body):
-    return ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)] + [
-        "| " + " | ".join(str(c) for c in line) + " |" for line in body]
 
 
 # --------------------------------------------------------------------------- paper size
@@ -245,98 +238,6 @@ def ellipse_speed():
     return markdown([head, "ellipse", "32-disk clump"], body)
 
 
-# --------------------------------------------------------------------------- FIRE
-PREPARATION = ("compaction", "closing", "confinement")
-
-
-def preparation(summary):
-    """(cycles, seconds) of a sample summary's preparation phases."""
-    return (sum(summary["cycles"].get(p, 0) for p in PREPARATION),
-            sum(summary["timings"].get(p + "_s", 0.0) for p in PREPARATION))
-
-
-def orientation_order(contacts_csv, case):
-    """S of the grains in ``contacts_csv`` (those with a contact), their major axes
-    alpha = theta_a + theta - pi/2 (docs/conventions.md) from each grain's first contact."""
-    import numpy as np
-    from taichi_dem.fabric import orientation_order as order
-    cols = study.read_csv_columns(contacts_csv)
-    grain = np.concatenate([cols["a"], cols["b"]]).astype(int)
-    alpha = np.concatenate([cols["theta_a"], cols["theta_b"]]) + np.tile(cols["theta"], 2) - np.pi / 2
-    _, first = np.unique(grain, return_index=True)
-    return order(alpha[first], case)[0]
-
-
-def _fire_line(damped, fire):
-    """One table line: the damped sample folder beside the FIRE one."""
-    runs = []
-    for folder in (damped, fire):
-        s = json.loads((folder / "summary.json").read_text())
-        runs.append(dict(s=s, cycles=preparation(s)[0],
-                         order=orientation_order(folder / "contacts.csv", s["case"]),
-                         iso=isotropy(s["E1"], s["E2"])))
-    d, f = runs
-    loose = "affine" if f["s"]["scene"]["protocol"]["fire_affine_speed"] > 0 else "walls"
-    cell = ", cell" if d["s"].get("boundary") == "periodic" else ""
-    return [f"{d['s']['shape']} {d['s']['a2']} / {d['s']['case']} / {d['s']['seed']}{cell}", loose,
-            f"{d['cycles']:,} / {f['cycles']:,} ({d['cycles'] / f['cycles']:.1f}x)",
-            f"{d['s']['porosity']:.4f} / {f['s']['porosity']:.4f}",
-            f"{d['s']['coordination']:.2f} / {f['s']['coordination']:.2f}",
-            f"{d['order']:.3f} / {f['order']:.3f}",
-            f"{d['s']['E1'] * MPA:.2f} / {f['s']['E1'] * MPA:.2f} ({pct(f['s']['E1'] / d['s']['E1'] - 1)})",
-            f"{d['s']['E2'] * MPA:.2f} / {f['s']['E2'] * MPA:.2f} ({pct(f['s']['E2'] / d['s']['E2'] - 1)})",
-            f"{pct(d['iso'])} / {pct(f['iso'])}"]
-
-
-def fire_2000():
-    """Damped / FIRE preparation sample by sample, 2,000 grains (docs/fire_runs)."""
-    body = []
-    for folder in sorted(f for sub in ("samples", "walls", "periodic")
-                         for f in (ROOT / FIRE / sub).glob("*")):
-        if not (folder / "summary.json").exists():
-            continue
-        study_dir = ELLIPSES if "ellipse" in folder.name else PAPER
-        if folder.parent.name == "periodic":
-            study_dir = f"{PERIODIC}/periodic_2000"
-        damped = ROOT / study_dir / "samples" / folder.name
-        if (damped / "summary.json").exists():
-            body.append(_fire_line(damped, folder))
-    return markdown(["shape a2 / case / seed", "FIRE's loose stage", "preparation cycles",
-                     "porosity", "Z", "S", "E1 (MPa)", "E2 (MPa)", "isotropy"], body)
-
-
-def fire_same_load():
-    """One scene prepared both ways side by side on one machine (docs/fire_runs/same_load)."""
-    body = []
-    for name in ("damped", "fire"):
-        s = json.loads((ROOT / FIRE / "same_load" / name / "summary.json").read_text())
-        t = s["timings"]
-        cycles, prep = preparation(s)
-        tests = t["E2_test_s"] + t["E1_test_s"]
-        body.append([name, f"{cycles:,}", f"{prep:.0f}", f"{1e3 * prep / cycles:.2f}",
-                     f"{tests:.0f}", f"{s['wall_time_s']:.0f}", f"{s['porosity']:.4f}",
-                     f"{s['E1'] * MPA:.2f}", f"{s['E2'] * MPA:.2f}"])
-    return markdown(["relaxation", "preparation cycles", "preparation s", "ms per cycle",
-                     "E2 + E1 tests s", "whole s", "porosity", "E1 (MPa)", "E2 (MPa)"], body)
-
-
-def fire_quiet():
-    """The issue's sample, damped (docs/paper_results) and FIRE (docs/fire_runs/quiet), each
-    alone on a quiet machine, one thread: the phases' cycles and seconds."""
-    name = "a2_3.0_case_2_clump_seed_1"
-    runs = [json.loads((ROOT / folder / "summary.json").read_text()) for folder in
-            (f"{PAPER}/samples/{name}", f"{FIRE}/quiet/{name}")]
-    body = []
-    for phase in PREPARATION:
-        body.append([phase] + [f"{r['cycles'][phase]:,} / {r['timings'][phase + '_s']:.0f}"
-                               for r in runs])
-    for test in ("E2_test", "E1_test", "full_test"):
-        body.append([test.replace("_", " ")] + [f"{r['timings'][test + '_s']:.0f}" for r in runs])
-    body.append(["whole protocol, s"] + [f"**{r['wall_time_s']:.0f}**" for r in runs])
-    body.append(["damped / FIRE, whole protocol", f"**{runs[0]['wall_time_s'] / runs[1]['wall_time_s']:.2f}x**", ""])
-    return markdown(["a2 = 3.0, case 2, seed 1, 32-disk clumps (cycles / s)", "damped", "FIRE"], body)
-
-
 # --------------------------------------------------------------------------- fabric
 def fabric_runs():
     """The protocol choices at 500 grains (scripts/fabric_study.py --table)."""
@@ -423,7 +324,8 @@ def readme_results():
 TABLES = {f.__name__: f for f in (
     paper_trends, paper_seeds, paper_porosity, periodic_500, periodic_2000, periodic_anisotropy,
     periodic_eq7, periodic_layer, ellipses_2000, ellipse_speed, fabric_runs, fig4_500,
-    fig4_2000, readme_results, fire_2000, fire_same_load, fire_quiet)}
+    fig4_2000, readme_results)}
+TABLES.update(protocol_tables.TABLES)
 
 
 # --------------------------------------------------------------------------- regions
