@@ -26,11 +26,12 @@ sys.path.insert(1, str(ROOT))
 import study  # noqa: E402
 from study.measures import isotropy, pair_difference  # noqa: E402
 
+import knob_tables  # noqa: E402
 import protocol_tables  # noqa: E402
 from doc_format import markdown, pct  # noqa: E402
 
 DOCS = ("README.md", "docs/paper_results.md", "docs/periodic.md", "docs/ellipses.md",
-        "docs/fabric.md", "docs/protocol_speed.md")
+        "docs/fabric.md", "docs/protocol_speed.md", "docs/speed_accuracy.md")
 PAPER = "docs/paper_results"
 PERIODIC = "docs/periodic_results"
 ELLIPSES = "docs/ellipses_2000"
@@ -325,7 +326,7 @@ TABLES = {f.__name__: f for f in (
     paper_trends, paper_seeds, paper_porosity, periodic_500, periodic_2000, periodic_anisotropy,
     periodic_eq7, periodic_layer, ellipses_2000, ellipse_speed, fabric_runs, fig4_500,
     fig4_2000, readme_results)}
-TABLES.update(protocol_tables.TABLES)
+TABLES.update(protocol_tables.TABLES, paper_knobs=knob_tables.paper_knobs)
 
 
 # --------------------------------------------------------------------------- regions
