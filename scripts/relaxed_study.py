@@ -36,8 +36,9 @@ PLAN = [dict(shape="ellipse", a2=a2, case=2, boundary=b) for a2 in (3.0, 1.0)
 SMALL_STRAIN, RAMP, CHUNK, MAX_RELAX = 1e-5, 500, 2000, 400_000
 
 
-def name_of(shape, a2, case, boundary, grains, seed):
-    return f"{shape}_a{a2:g}_case{case}_{boundary}_n{grains}_s{seed}"
+def name_of(shape, a2, case, boundary, grains, seed, relaxation="damped"):
+    fire = "_fire" if relaxation == "fire" else ""
+    return f"{shape}_a{a2:g}_case{case}_{boundary}_n{grains}_s{seed}{fire}"
 
 
 def deepen(e, stress, target=1e-9, max_cycles=400_000):
@@ -93,10 +94,12 @@ def run_one(args):
     from homogenize import schemes
     from homogenize.relaxed import from_files
 
-    name = name_of(args.shape, args.a2, args.case, args.boundary, args.grains, args.seed)
+    name = name_of(args.shape, args.a2, args.case, args.boundary, args.grains, args.seed,
+                   args.relaxation)
     out = Path(args.out)
     scene = Scene().with_changes(grains=dict(a2=args.a2, case=args.case, n=args.grains, shape=args.shape),
-                                 protocol=dict(seed=args.seed, full_strain=0.0, boundary=args.boundary),
+                                 protocol=dict(seed=args.seed, full_strain=0.0, boundary=args.boundary,
+                                               relaxation=args.relaxation),
                                  numerics=dict(threads=args.threads))
     stress = scene.protocol.confinement
     t = {}
@@ -131,7 +134,8 @@ def run_one(args):
         dem[key].update(initial=test.secant(INITIAL_STRAIN), secant=test.modulus,
                         test_s=test.wall_time_s)
     result = dict(name=name, shape=args.shape, a2=args.a2, case=args.case, boundary=args.boundary,
-                  n_grains=args.grains, seed=args.seed, porosity=described["porosity"],
+                  n_grains=args.grains, seed=args.seed, relaxation=args.relaxation,
+                  porosity=described["porosity"],
                   coordination=described["coordination"], n_contacts=described["n_contacts"],
                   deepen_cycles=deepened, kinematic=dict(E1=kin.E1, E2=kin.E2),
                   affine=dict(E1=relaxed["affine"]["E1"], E2=relaxed["affine"]["E2"]),
@@ -216,6 +220,8 @@ def main():
     ap.add_argument("--grains", type=int, default=500)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--relaxation", default="damped", choices=("damped", "fire"),
+                    help="the preparation's relaxation (the chain starts from its equilibrium)")
     ap.add_argument("--out", default="docs/relaxed_runs")
     ap.add_argument("--plan", action="store_true", help="every sample of the plan, one process each")
     ap.add_argument("--table", metavar="DIR", help="print the markdown table of DIR/*.json")
