@@ -1,4 +1,4 @@
-"""Issue 2 baseline: disk-steps per second of our engine on the dense frictional packings.
+"""Disk-steps per second of our engine on the dense frictional packings.
 
     python -m benchmarks.bench_engine [--sizes 2000 20000 64000] [--threads 1 2]
         [--precision float64 float32] [--steps N] [--repeat 3] [--phi PHI] [--json]
@@ -86,7 +86,7 @@ def main(argv=None):
               f"| {r['steps_per_s']:.0f} | {r['disk_steps_per_s'] / 1e6:.2f} | {allr} "
               f"| {r['compile_cold_s']:.2f} | {warm} |")
     print("\ncompile = Engine construction (pair-list build and force kernels, first "
-          "rebuild) + first step (kick-drift kernel); cold: empty Taichi kernel cache.")
+          "rebuild) + first step (the cycle kernels); cold: empty Taichi kernel cache.")
     return rows
 
 

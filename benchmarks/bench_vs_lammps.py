@@ -1,4 +1,4 @@
-"""Issue 7: our engine against LAMMPS on the same packing, same steps, same time step.
+"""Our engine against LAMMPS on the same packing, same steps, same time step.
 
     python -m benchmarks.bench_vs_lammps [--sizes 2000 20000 64000] [--no-clumps]
         [--dense-clumps] [--precision float64 float32] [--threads 2] [--steps N]
@@ -46,13 +46,13 @@ from benchmarks.engine_peer import clump_scene, disk_scene, run_worker
 # tolerances of the physics check (relative), per scene, for float64, chosen from the
 # measured differences (benchmarks/README.md: disks 2e-6 in stress and 3e-3 in KE after
 # 2000 steps; dense clumps 1e-3-1e-2). float32 is held to the same numbers and passes
-# since its positions are float64 (KE within 2.6e-3 of LAMMPS, 8e-4 of our float64; the
-# first float32, positions in box coordinates, failed by 14-90x; see the README).
+# since its positions are float64 (KE within 2.6e-3 of LAMMPS, 8e-4 of our float64;
+# float32 positions in box coordinates would miss it by 14-90x; see the README).
 TOL = {"disks": dict(stress=1e-3, ke=1e-2), "clumps": dict(stress=2e-2, ke=2e-2)}
 # The dense clump sample is not at rest (KE 0.03 J sloshing between the grains and the
 # springs), and two codes' trajectories of it part chaotically, seeded by the contact
 # lever arm (LAMMPS r, ours r - overlap / 2): KE within 1.8e-3 after 600 steps in one
-# session, 56 % below in another. Its KE is reported, not judged; its mean wall stress is
+# run, 56 % below in another. Its KE is reported, not judged; its mean wall stress is
 # judged (0.6 % in both). The clump physics is judged on a deterministic sequence instead:
 # one clump hitting a wall at IMPACT_ANGLES (its rebound velocity and spin set by its mass,
 # inertia and lever arm), against LAMMPS and the rigid-body closed form (measured: both

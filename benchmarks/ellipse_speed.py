@@ -1,4 +1,4 @@
-"""Exact ellipses against member-disk clumps (issue 14): the same sample, both grain models.
+"""Exact ellipses against member-disk clumps: the same sample, both grain models.
 
 For each shape (`clump`: the paper's Table 1 clumps, 32 disks at a2 = 3.0; `ellipse`:
 one exact ellipse per grain) the paper's protocol runs from generation to the end of
@@ -11,7 +11,6 @@ of the equilibrium sample (grain-steps/s and grain contacts evaluated per second
 """
 import argparse
 import json
-import math
 import time
 
 from taichi_dem import biaxial, export, measure

@@ -8,7 +8,7 @@ prints. The worker
 1. builds the scene (``disk_scene`` or ``clump_scene``; same packing, masses, contact law,
    walls and time step as ``lammps_peer``),
 2. constructs the Engine (compiles the pair-list build and force kernels, first rebuild)
-   and times it (``construct_s``), then one ``step`` (compiles the kick-drift kernel:
+   and times it (``construct_s``), then one ``step`` (compiles the cycle kernels:
    ``first_step_s``); ``compile_s`` is their sum,
 3. runs ``warmup - 1`` more untimed steps (so the timed window starts after the same
    number of steps as LAMMPS's untimed ``run warmup``), then times ``steps`` steps

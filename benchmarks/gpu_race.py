@@ -1,5 +1,5 @@
-"""Issue 16, prepared for a GPU machine (not run yet: no GPU was lent): engine speed and
-float32 / float64 agreement on one arch, disks from 64,000 to about 1,000,000.
+"""For a GPU machine: engine speed and float32 / float64 agreement on one arch, disks
+from 64,000 to about 1,000,000.
 
     python -m benchmarks.gpu_race [--arch cuda] [--sizes 64000 256000 1024000]
         [--precision float64 float32] [--steps 400] [--check-steps 2000] [--json FILE]

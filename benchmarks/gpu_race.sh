@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 16's GPU check, prepared and not yet run (no GPU was lent). On a CUDA machine,
+# The GPU check (docs/engine.md: not yet measured on a GPU). On a CUDA machine,
 # from the repository root with the venv active:
 #   sh benchmarks/gpu_race.sh race    # ~5 min: 64,000 / 256,000 / 1,024,000 disks,
 #                                     # float64 and float32, + float32-vs-float64 check
