@@ -129,4 +129,23 @@ def paper_phases():
                      "preparation share", "threads"], body)
 
 
-TABLES = {f.__name__: f for f in (paper_phases, fire_2000, fire_same_load, fire_quiet)}
+AFFINE_JSON = "benchmarks/results/affine_speed_500.json"
+
+
+def affine_500():
+    """The affine pre-compaction's speed against walls only, 500 clumps (benchmark JSON)."""
+    doc = json.loads((ROOT / AFFINE_JSON).read_text())
+    body = []
+    for r in doc["rows"]:
+        c, t = r["cycles"], r["timings"]
+        seconds = sum(t.get(p + "_s", 0.0) for p in PREPARATION)
+        body.append([f"{r['affine_speed']:g}" + (" (walls only)" if r["affine_speed"] == 0 else ""),
+                     f"{c['compaction']:,}", f"{c['confinement']:,}", f"{seconds:.0f}",
+                     f"{r['rebuilds']:,}", f"{r['porosity']:.4f}", f"{r['coordination']:.2f}",
+                     f"{r['order']:.3f}"])
+    return markdown(["affine_speed (m/s)", "compaction cycles", "confinement cycles",
+                     "preparation s", "rebuilds", "porosity", "Z", "S"], body)
+
+
+TABLES = {f.__name__: f for f in (paper_phases, fire_2000, fire_same_load, fire_quiet,
+                                  affine_500)}
