@@ -205,8 +205,8 @@ def lammps_input(data_file: str, box, dt: float, steps: int, kn: float = KN,
     """Input script text for the benchmark run (or a variant for tests).
 
     ``pair_style gran/hooke/history Kn Kt gamma_n gamma_t xmu dampflag`` with
-    gamma_n = gamma_t = 0, dampflag 0; walls ``fix wall/gran hooke/history`` with the same
-    constants; ``fix nve/sphere disc`` (disks) or ``fix rigid/small molecule`` (clumps,
+    gamma_n = gamma_t = 0, dampflag 0; walls ``fix wall/gran granular hooke ...`` with the
+    same constants (``wall_model``); ``fix nve/sphere disc`` (disks) or ``fix rigid/small molecule`` (clumps,
     intra-clump pairs excluded); ``fix enforce2d``; ``neighbor skin bin`` with
     ``neigh_modify delay 0 every 1 check yes``. A ``run warmup`` (untimed: LAMMPS's
     setup, first neighbour build, allocations) precedes the timed ``run steps``; the

@@ -85,7 +85,7 @@ def init(arch="cpu", precision="float64", threads=None, debug=False):
     # cache_loop_invariant_global_vars: Taichi 1.7's pass keeps a field element read at a
     # fixed index in a register across an inner loop that writes the same field at a
     # run-time index, in a serial loop (taichi-dev/taichi#8578): the walls' servo read
-    # stale wall positions in `Engine._serial_cycles`. The offline cache's key omits
+    # stale wall positions in `schedule.serial_cycles`. The offline cache's key omits
     # that option, so these kernels get a cache directory of their own.
     kwargs = dict(arch=getattr(ti, target), default_fp=real_type(precision),
                   default_ip=ti.i32, debug=debug, log_level=ti.WARN,
