@@ -31,7 +31,8 @@ import protocol_tables  # noqa: E402
 from doc_format import markdown, pct  # noqa: E402
 
 DOCS = ("README.md", "docs/paper_results.md", "docs/periodic.md", "docs/ellipses.md",
-        "docs/fabric.md", "docs/protocol_speed.md", "docs/speed_accuracy.md")
+        "docs/fabric.md", "docs/protocol_speed.md", "docs/speed_accuracy.md",
+        "docs/relaxed.md")
 PAPER = "docs/paper_results"
 PERIODIC = "docs/periodic_results"
 ELLIPSES = "docs/ellipses_2000"
@@ -249,6 +250,15 @@ def fabric_runs():
     return out.getvalue().rstrip("\n").split("\n")
 
 
+def relaxed_runs():
+    """The relaxed moduli's chain per sample (scripts/relaxed_study.py --table)."""
+    import relaxed_study
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        relaxed_study.table(ROOT / "docs/relaxed_runs")
+    return out.getvalue().rstrip("\n").split("\n")
+
+
 def _round_clump_line(name, summary, reach, ref):
     """One line of a Fig. 4 table: ``summary`` of round clumps of ``reach`` (None: disks)
     against the disks' ``ref``."""
@@ -325,7 +335,7 @@ def readme_results():
 TABLES = {f.__name__: f for f in (
     paper_trends, paper_seeds, paper_porosity, periodic_500, periodic_2000, periodic_anisotropy,
     periodic_eq7, periodic_layer, ellipses_2000, ellipse_speed, fabric_runs, fig4_500,
-    fig4_2000, readme_results)}
+    fig4_2000, readme_results, relaxed_runs)}
 TABLES.update(protocol_tables.TABLES, paper_knobs=knob_tables.paper_knobs)
 
 

@@ -20,6 +20,7 @@ cycles; the 1 % strain tests (secants at 0.1 % and 1 %). Writes OUT/NAME.json la
 """
 import argparse
 import json
+import re
 import subprocess
 import sys
 import tempfile
@@ -190,7 +191,7 @@ def figure(folder, path):
     for p in sorted(Path(folder).glob("*.json")):
         r = json.loads(p.read_text())
         for k in ("E1", "E2"):
-            rows.append((f"{r['name'].rsplit('_s', 1)[0]} {k}", r, k))
+            rows.append((f"{re.sub(r'_s[0-9]+', '', r['name'])} {k}", r, k))
     fig = Figure(figsize=(9, 0.32 * len(rows) + 1.2), dpi=100)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
