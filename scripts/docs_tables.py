@@ -32,7 +32,7 @@ from doc_format import markdown, pct  # noqa: E402
 
 DOCS = ("README.md", "docs/paper_results.md", "docs/periodic.md", "docs/ellipses.md",
         "docs/fabric.md", "docs/protocol_speed.md", "docs/speed_accuracy.md",
-        "docs/relaxed.md")
+        "docs/relaxed.md", "docs/strength.md")
 PAPER = "docs/paper_results"
 PERIODIC = "docs/periodic_results"
 ELLIPSES = "docs/ellipses_2000"
@@ -259,6 +259,32 @@ def relaxed_runs():
     return out.getvalue().rstrip("\n").split("\n")
 
 
+def _strength(folder, table):
+    import strength_study
+    rows = strength_study.read_results(ROOT / folder / "results.csv")
+    return getattr(strength_study, table)(rows)
+
+
+def strength_500():
+    """The strength study's measures, 500 grains (docs/strength_runs/results.csv)."""
+    return _strength("docs/strength_runs", "measures_table")
+
+
+def strength_500_contributions():
+    """The anisotropies' contributions to q/p at the peak, 500 grains."""
+    return _strength("docs/strength_runs", "contributions_table")
+
+
+def strength_2000():
+    """The strength study's measures, 2,000 grains (docs/strength_runs/grains_2000)."""
+    return _strength("docs/strength_runs/grains_2000", "measures_table")
+
+
+def strength_2000_contributions():
+    """The anisotropies' contributions to q/p at the peak, 2,000 grains."""
+    return _strength("docs/strength_runs/grains_2000", "contributions_table")
+
+
 def _round_clump_line(name, summary, reach, ref):
     """One line of a Fig. 4 table: ``summary`` of round clumps of ``reach`` (None: disks)
     against the disks' ``ref``."""
@@ -335,7 +361,8 @@ def readme_results():
 TABLES = {f.__name__: f for f in (
     paper_trends, paper_seeds, paper_porosity, periodic_500, periodic_2000, periodic_anisotropy,
     periodic_eq7, periodic_layer, ellipses_2000, ellipse_speed, fabric_runs, fig4_500,
-    fig4_2000, readme_results, relaxed_runs)}
+    fig4_2000, readme_results, relaxed_runs, strength_500, strength_500_contributions,
+    strength_2000, strength_2000_contributions)}
 TABLES.update(protocol_tables.TABLES, paper_knobs=knob_tables.paper_knobs)
 
 

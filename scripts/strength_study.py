@@ -37,7 +37,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import shutil
 import sys
 from pathlib import Path
@@ -207,21 +206,46 @@ TABLE = (("a2", "{:g}"), ("case", "{}"), ("shape", "{}"), ("seed", "{}"), ("poro
          ("wall_time_s", "{:.0f}"))
 
 
-def markdown(rows):
-    """Markdown table of the main measures (friction and dilatancy angles in deg)."""
+def measures_table(rows):
+    """Markdown lines: the main measures (friction and dilatancy angles in deg)."""
     lines = ["| " + " | ".join(k for k, _ in TABLE) + " |", "|" + "---|" * len(TABLE)]
-    for r in sorted(rows, key=lambda r: (r["seed"], r["a2"], r["case"])):
+    for r in sorted(rows, key=lambda r: (r["seed"], r["a2"], r["case"], r["shape"])):
         lines.append("| " + " | ".join(f.format(r[k]) for k, f in TABLE) + " |")
-    lines += ["", "| sample | c | n | t | l | lt | sum | table |", "|---|---|---|---|---|---|---|---|"]
-    for r in sorted(rows, key=lambda r: (r["seed"], r["a2"], r["case"])):
+    return lines
+
+
+def contributions_table(rows):
+    """Markdown lines: each anisotropy's contribution to q/p at the peak, their sum and
+    the table's own q/p."""
+    lines = ["| sample | c | n | t | l | lt | sum | table |", "|---|---|---|---|---|---|---|---|"]
+    for r in sorted(rows, key=lambda r: (r["seed"], r["a2"], r["case"], r["shape"])):
         cells = [f"{r[f'contribution_{k}_peak']:.3f}" for k in TERMS]
         cells += [f"{r['q_over_p_linear_peak']:.3f}", f"{r['q_over_p_table_peak']:.3f}"]
         lines.append(f"| {_label(r)} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    return lines
+
+
+def markdown(rows):
+    """Both tables (`measures_table`, `contributions_table`) as one Markdown text."""
+    return "\n".join(measures_table(rows) + [""] + contributions_table(rows))
+
+
+def read_results(path):
+    """The rows of a study's results.csv (numbers as int or float)."""
+    def value(v):
+        for kind in (int, float):
+            try:
+                return kind(v)
+            except ValueError:
+                pass
+        return v
+    with open(path, newline="") as f:
+        return [{k: value(v) for k, v in r.items()} for r in csv.DictReader(f)]
 
 
 def _label(r):
     return (f"a2 = {r['a2']:g}" + ("" if r["shape"] == "disk" else f", case {r['case']}")
+            + (", clumps" if r["shape"] == "clump" else "")
             + (f", seed {r['seed']}" if r["seed"] else ""))
 
 
