@@ -267,7 +267,8 @@ def figures(args):
     a2s = sorted({r["a2"] for r in info})
     colour = {a: plt.cm.viridis(0.9 * i / max(len(a2s) - 1, 1)) for i, a in enumerate(a2s)}
     style = {1: "-", 2: "--", 3: ":"}
-    kw = lambda r: dict(color=colour[r["a2"]], ls=style[r["case"]], label=_label(r))
+    kw = lambda r: dict(color=colour[r["a2"]], ls=style[r["case"]], label=_label(r),
+                        lw=2.6 if r["shape"] == "clump" else 1.2)   # clumps: thick
 
     fig, axes = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
     for r, rec, c in zip(info, records, curves):
@@ -297,7 +298,8 @@ def figures(args):
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for case in (1, 2, 3):   # lines through the first seed, bare markers for the others
-        of_case = [r for r in info if r["case"] == case or r["shape"] == "disk"]
+        of_case = [r for r in info if (r["case"] == case and r["shape"] == "ellipse")
+                   or r["shape"] == "disk"]
         first = min(r["seed"] for r in of_case)
         for line, rows in ((True, [r for r in of_case if r["seed"] == first]),
                            (False, [r for r in of_case if r["seed"] != first])):
@@ -307,6 +309,13 @@ def figures(args):
                     label=f"peak, case {case}" if line else None)
             ax.plot(x, [r["phi_ss"] for r in rows], marker="s", ls=ls, color=f"C{case}", mfc="none",
                     label=f"end ({STEADY_WINDOW:.0%} window), case {case}" if line else None)
+        clumps = sorted((r for r in info if r["case"] == case and r["shape"] == "clump"),
+                        key=lambda r: r["a2"])
+        if clumps:   # clumps: diamonds beside the ellipses' lines
+            ax.plot([r["a2"] for r in clumps], [r["phi_peak"] for r in clumps], "D", ms=7,
+                    color=f"C{case}", mec="k", label=f"peak, case {case}, clumps")
+            ax.plot([r["a2"] for r in clumps], [r["phi_ss"] for r in clumps], "D", ms=7,
+                    mfc="none", mec=f"C{case}")
     ax.set_xlabel("a2")
     ax.set_ylabel("friction angle (deg)")
     ax.legend(fontsize=7)
