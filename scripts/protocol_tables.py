@@ -54,7 +54,7 @@ def _fire_line(damped, fire):
             f"{d['cycles']:,} / {f['cycles']:,} ({d['cycles'] / f['cycles']:.1f}x)",
             f"{d['s']['porosity']:.4f} / {f['s']['porosity']:.4f}",
             f"{d['s']['coordination']:.2f} / {f['s']['coordination']:.2f}",
-            f"{d['order']:.3f} / {f['order']:.3f}",
+            "-" if d["s"]["shape"] == "disk" else f"{d['order']:.3f} / {f['order']:.3f}",
             f"{d['s']['E1'] * MPA:.2f} / {f['s']['E1'] * MPA:.2f} ({pct(f['s']['E1'] / d['s']['E1'] - 1)})",
             f"{d['s']['E2'] * MPA:.2f} / {f['s']['E2'] * MPA:.2f} ({pct(f['s']['E2'] / d['s']['E2'] - 1)})",
             f"{pct(d['iso'])} / {pct(f['iso'])}"]
