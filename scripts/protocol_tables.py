@@ -92,12 +92,11 @@ def fire_same_load():
                      "E2 + E1 tests s", "whole s", "porosity", "E1 (MPa)", "E2 (MPa)"], body)
 
 
-def fire_quiet():
-    """The issue's sample, damped (docs/paper_results) and FIRE (docs/fire_runs/quiet), each
-    alone on a quiet machine, one thread: the phases' cycles and seconds."""
-    name = "a2_3.0_case_2_clump_seed_1"
-    runs = [json.loads((ROOT / folder / "summary.json").read_text()) for folder in
-            (f"{PAPER}/samples/{name}", f"{FIRE}/quiet/{name}")]
+def fire_pair():
+    """One paper-size sample prepared both ways at once on the two cores, one thread
+    each (docs/fire_runs/pair): the phases' cycles and seconds."""
+    runs = [json.loads((ROOT / FIRE / "pair" / name / "summary.json").read_text())
+            for name in ("damped", "fire")]
     body = []
     for phase in PREPARATION:
         body.append([phase] + [f"{r['cycles'][phase]:,} / {r['timings'][phase + '_s']:.0f}"
@@ -147,5 +146,5 @@ def affine_500():
                      "preparation s", "rebuilds", "porosity", "Z", "S"], body)
 
 
-TABLES = {f.__name__: f for f in (paper_phases, fire_2000, fire_same_load, fire_quiet,
+TABLES = {f.__name__: f for f in (paper_phases, fire_2000, fire_same_load, fire_pair,
                                   affine_500)}
