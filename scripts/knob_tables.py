@@ -29,13 +29,13 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "scripts"))
 
 from doc_format import markdown  # noqa: E402
+from protocol_tables import preparation  # noqa: E402
 
 PAPER = ROOT / "docs/paper_results/samples"
 ELLIPSES = ROOT / "docs/ellipses_2000/samples"
 CELL = ROOT / "docs/periodic_results/periodic_2000/samples"
 FLOAT32 = ROOT / "docs/float32_2000"
 FIRE = ROOT / "docs/fire_runs"
-PREPARATION = ("compaction", "closing", "confinement")
 
 
 def _shape_per_cycle():
@@ -54,9 +54,8 @@ def _precision_per_cycle():
 def _fire_per_cycle():
     ms = {}
     for name in ("damped", "fire"):
-        s = summary(FIRE / "same_load" / name)
-        ms[name] = (sum(s["timings"].get(p + "_s", 0.0) for p in PREPARATION)
-                    / sum(s["cycles"].get(p, 0) for p in PREPARATION))
+        cycles, seconds = preparation(summary(FIRE / "same_load" / name))
+        ms[name] = seconds / cycles
     return ms["fire"] / ms["damped"]
 
 
@@ -117,8 +116,7 @@ def changes(pairs):
     time, cycles, de, dphi = [], [], [], []
     for ref, var in pairs:
         time.append(var["wall_time_s"] / ref["wall_time_s"])
-        cycles.append(sum(var["cycles"].get(p, 0) for p in PREPARATION)
-                      / sum(ref["cycles"].get(p, 0) for p in PREPARATION))
+        cycles.append(preparation(var)[0] / preparation(ref)[0])
         de += [abs(var[k] / ref[k] - 1) for k in ("E1", "E2")]
         dphi.append(abs(var["porosity"] - ref["porosity"]))
     return dict(time=time, cycles=cycles, dE=de, dphi=dphi)
