@@ -363,7 +363,8 @@ TABLES = {f.__name__: f for f in (
     periodic_eq7, periodic_layer, ellipses_2000, ellipse_speed, fabric_runs, fig4_500,
     fig4_2000, readme_results, relaxed_runs, strength_500, strength_500_contributions,
     strength_2000, strength_2000_contributions)}
-TABLES.update(protocol_tables.TABLES, paper_knobs=knob_tables.paper_knobs)
+TABLES.update(protocol_tables.TABLES, paper_knobs=knob_tables.paper_knobs,
+              relaxed_cost=knob_tables.relaxed_cost)
 
 
 # --------------------------------------------------------------------------- regions

@@ -156,6 +156,24 @@ def paper_knobs():
                      "E1, E2: mean change (largest)", "porosity: mean change (largest)"], body)
 
 
+def relaxed_cost():
+    """The relaxed moduli (`homogenize relaxed`) in place of the two 1 % strain tests, per
+    2,000-grain sample of docs/relaxed_runs: the cost of each from the same equilibrium
+    state, and how far the relaxed E1, E2 are from the DEM at 1e-5 and at the 1 % secant."""
+    body = []
+    for path in sorted((ROOT / "docs/relaxed_runs").glob("*_n2000_*.json")):
+        r = json.loads(path.read_text())
+        tests = r["dem"]["E1"]["test_s"] + r["dem"]["E2"]["test_s"]
+        small = max(abs(r["relaxed"][k] / r["dem"][k]["small"] - 1) for k in ("E1", "E2"))
+        secant = [r["relaxed"][k] / r["dem"][k]["secant"] - 1 for k in ("E1", "E2")]
+        body.append([r["name"], f"{r['timings']['relaxed_s']:.2f}", f"{tests:.0f}",
+                     f"{tests / r['timings']['relaxed_s']:.0f}", f"{small:.1e}",
+                     f"{100 * secant[0]:+.0f} %, {100 * secant[1]:+.0f} %"])
+    return markdown(["2,000-grain sample", "relaxed E1, E2 s", "two 1 % tests s",
+                     "tests / relaxed", "largest abs(relaxed / DEM 1e-5 - 1)",
+                     "relaxed against the 1 % secants, E1, E2"], body)
+
+
 def figure(path):
     """Each knob as a point: its preparation cost ratio (its cycles ratio where no
     per-cycle cost was measured) against the mean change of E, the seeds' change as the
