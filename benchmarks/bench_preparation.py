@@ -10,8 +10,9 @@ protocol's: FIRE's loose stage is `fire_affine_speed`, the scene's default) and
 `numerics.skin` (the Verlet skin, fraction of the smallest member radius) it runs
 `prepare_sample` on the same scene in a subprocess of its own and prints one table row:
 cycles and wall time of each phase (compaction of the disks, closing across the grains
-in cases 2 and 3, confinement), the time per cycle, the grains' pair-list rebuilds (closing and confinement), and the
-equilibrated sample's porosity, coordination number and orientation order S. See docs/protocol_speed.md.
+in cases 2 and 3, confinement), the time per cycle, the grains' pair-list rebuilds
+(closing and confinement), and the equilibrated sample's porosity, coordination number
+and orientation order S. See docs/protocol_speed.md.
 """
 import argparse
 import json

@@ -241,22 +241,24 @@ def ellipse_speed():
 
 
 # --------------------------------------------------------------------------- fabric
+def printed(table, folder):
+    """The Markdown lines a study script's ``table(folder)`` prints."""
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        table(ROOT / folder)
+    return out.getvalue().rstrip("\n").split("\n")
+
+
 def fabric_runs():
     """The protocol choices at 500 grains (scripts/fabric_study.py --table)."""
     import fabric_study
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        fabric_study.table(ROOT / "docs/fabric_runs")
-    return out.getvalue().rstrip("\n").split("\n")
+    return printed(fabric_study.table, "docs/fabric_runs")
 
 
 def relaxed_runs():
     """The relaxed moduli's chain per sample (scripts/relaxed_study.py --table)."""
     import relaxed_study
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        relaxed_study.table(ROOT / "docs/relaxed_runs")
-    return out.getvalue().rstrip("\n").split("\n")
+    return printed(relaxed_study.table, "docs/relaxed_runs")
 
 
 def _strength(folder, table):

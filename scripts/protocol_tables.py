@@ -44,9 +44,10 @@ def _fire_line(damped, fire):
     runs = []
     for folder in (damped, fire):
         s = json.loads((folder / "summary.json").read_text())
-        runs.append(dict(s=s, cycles=preparation(s)[0],
-                         order=orientation_order(folder / "contacts.csv", s["case"]),
-                         iso=isotropy(s["E1"], s["E2"])))
+        disk = s["shape"] == "disk"   # no orientation to order
+        runs.append(dict(s=s, cycles=preparation(s)[0], iso=isotropy(s["E1"], s["E2"]),
+                         order=None if disk else orientation_order(folder / "contacts.csv",
+                                                                   s["case"])))
     d, f = runs
     loose = "affine" if f["s"]["scene"]["protocol"]["fire_affine_speed"] > 0 else "walls"
     cell = ", cell" if d["s"].get("boundary") == "periodic" else ""
@@ -54,7 +55,7 @@ def _fire_line(damped, fire):
             f"{d['cycles']:,} / {f['cycles']:,} ({d['cycles'] / f['cycles']:.1f}x)",
             f"{d['s']['porosity']:.4f} / {f['s']['porosity']:.4f}",
             f"{d['s']['coordination']:.2f} / {f['s']['coordination']:.2f}",
-            "-" if d["s"]["shape"] == "disk" else f"{d['order']:.3f} / {f['order']:.3f}",
+            "-" if d["order"] is None else f"{d['order']:.3f} / {f['order']:.3f}",
             f"{d['s']['E1'] * MPA:.2f} / {f['s']['E1'] * MPA:.2f} ({pct(f['s']['E1'] / d['s']['E1'] - 1)})",
             f"{d['s']['E2'] * MPA:.2f} / {f['s']['E2'] * MPA:.2f} ({pct(f['s']['E2'] / d['s']['E2'] - 1)})",
             f"{pct(d['iso'])} / {pct(f['iso'])}"]

@@ -206,10 +206,15 @@ TABLE = (("a2", "{:g}"), ("case", "{}"), ("shape", "{}"), ("seed", "{}"), ("poro
          ("wall_time_s", "{:.0f}"))
 
 
+def _ordered(rows):
+    """Rows by seed, a2, case, shape: the order of both tables."""
+    return sorted(rows, key=lambda r: (r["seed"], r["a2"], r["case"], r["shape"]))
+
+
 def measures_table(rows):
     """Markdown lines: the main measures (friction and dilatancy angles in deg)."""
     lines = ["| " + " | ".join(k for k, _ in TABLE) + " |", "|" + "---|" * len(TABLE)]
-    for r in sorted(rows, key=lambda r: (r["seed"], r["a2"], r["case"], r["shape"])):
+    for r in _ordered(rows):
         lines.append("| " + " | ".join(f.format(r[k]) for k, f in TABLE) + " |")
     return lines
 
@@ -218,7 +223,7 @@ def contributions_table(rows):
     """Markdown lines: each anisotropy's contribution to q/p at the peak, their sum and
     the table's own q/p."""
     lines = ["| sample | c | n | t | l | lt | sum | table |", "|---|---|---|---|---|---|---|---|"]
-    for r in sorted(rows, key=lambda r: (r["seed"], r["a2"], r["case"], r["shape"])):
+    for r in _ordered(rows):
         cells = [f"{r[f'contribution_{k}_peak']:.3f}" for k in TERMS]
         cells += [f"{r['q_over_p_linear_peak']:.3f}", f"{r['q_over_p_table_peak']:.3f}"]
         lines.append(f"| {_label(r)} | " + " | ".join(cells) + " |")

@@ -107,11 +107,10 @@ def serial_cycles(e: ti.template(), pl: ti.template(), friction: ti.template(),
     in the cycles that end on a multiple of `update_every`. gather (0/1): the first body
     update must add the partner sides of the last forces; fire: as `cycles`. The walls'
     affine compaction: `shrink`, the strain since the last rebuild, grows by `increment` a
-    cycle and sets
-    the Verlet criterion (`verlet_half`, skin and reach in m); before a cycle that would
-    leave it below COMPACTION_FLOOR skins, the launch stops for a rebuild (not right
-    after one). Returns 4 * (body updates done) + 2 if it stopped before a cycle for
-    that rebuild + 1 if after a body update (`cycles`)."""
+    cycle and sets the Verlet criterion (`verlet_half`, skin and reach in m); before a
+    cycle that would leave it below COMPACTION_FLOOR skins, the launch stops for a rebuild
+    (not right after one). Returns 4 * (body updates done) + 2 if it stopped before a
+    cycle for that rebuild + 1 if after a body update (`cycles`)."""
     e.moved[None] = 0
     e.stop[None] = 0
     e.done[None] = 0
