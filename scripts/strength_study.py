@@ -141,7 +141,9 @@ def analyse(folder):
 
 
 def specs_of(args):
-    specs = study.plan(args.a2, cases=args.cases, seeds=args.seeds, round_clumps=False, shape=args.shape)
+    specs = study.plan(args.a2, cases=args.cases, seeds=args.seeds, shape=args.shape)
+    if args.shape == "clump":   # a2 = 1.0: the round clumps; the disks are the ellipses' run
+        specs = [s for s in specs if s.shape == "clump"]
     order = {float(a): i for i, a in enumerate(args.a2)}   # the order asked for
     return sorted(specs, key=lambda s: (order[s.a2], s.case, s.seed))
 
@@ -258,8 +260,8 @@ def sizes_table(small, large, sizes=("500", "2,000")):
 
 
 def shapes_table(rows):
-    """Markdown lines: each clump sample beside the exact ellipses of its scene (same a2
-    and case, every seed): porosity, starting order S, friction angles (deg), wall time
+    """Markdown lines: each clump sample beside the exact ellipses (disks at a2 = 1) of its
+    scene (same a2 and case, every seed): porosity, starting order S, friction angles (deg), wall time
     (s), the ellipses' as their range over the seeds."""
     cols = (("porosity", "{:.3f}"), ("order_start", "{:.2f}"), ("phi_peak", "{:.1f}"),
             ("phi_ss", "{:.1f}"), ("wall_time_s", "{:.0f}"))
@@ -267,7 +269,7 @@ def shapes_table(rows):
     lines = ["| sample | " + " | ".join(head) + " |", "|" + "---|" * (1 + len(head))]
     for c in _ordered([r for r in rows if r["shape"] == "clump"]):
         ell = [r for r in rows
-               if r["shape"] == "ellipse" and (r["a2"], r["case"]) == (c["a2"], c["case"])]
+               if r["shape"] in ("ellipse", "disk") and (r["a2"], r["case"]) == (c["a2"], c["case"])]
         if not ell:
             continue
         cells = []
