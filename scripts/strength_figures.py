@@ -61,12 +61,18 @@ def _styles(plt, info):
     return a2s, colour, kw
 
 
-def _legend(ax, plt, a2s, colour, with_clumps):
+def _legend(ax, a2s, colour, with_clumps):
     from matplotlib.lines import Line2D
     handles = [Line2D([], [], color=colour[a], label=f"a2 = {a:g}") for a in a2s]
     if with_clumps:
         handles.append(Line2D([], [], color="k", ls="--", lw=2.4, label="clumps"))
     ax.legend(handles=handles, fontsize=7)
+
+
+def _save(plt, fig, path, dpi):
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
 
 
 def curves(plt, info, figdir):
@@ -84,10 +90,8 @@ def curves(plt, info, figdir):
         axes[1, j].set_xlabel("axial strain (%)")
     axes[0, 0].set_ylabel(f"q/p (walls, running mean of {SMOOTH})")
     axes[1, 0].set_ylabel("1 - V/V0 (%), contraction > 0")
-    _legend(axes[0, 0], plt, a2s, colour, any(r["shape"] == "clump" for r in drawn))
-    fig.tight_layout()
-    fig.savefig(figdir / "q_p_volume.png", dpi=110)
-    plt.close(fig)
+    _legend(axes[0, 0], a2s, colour, any(r["shape"] == "clump" for r in drawn))
+    _save(plt, fig, figdir / "q_p_volume.png", 110)
 
 
 def anisotropies(plt, info, figdir):
@@ -105,10 +109,8 @@ def anisotropies(plt, info, figdir):
             ax.set_title(f"case {case}: a_{k} cos 2(theta_{k} - pi/2)", fontsize=9)
     for ax in axes[-1]:
         ax.set_xlabel("axial strain (%)")
-    _legend(axes[0, 0], plt, a2s, colour, any(r["shape"] == "clump" for r in drawn))
-    fig.tight_layout()
-    fig.savefig(figdir / "anisotropies.png", dpi=100)
-    plt.close(fig)
+    _legend(axes[0, 0], a2s, colour, any(r["shape"] == "clump" for r in drawn))
+    _save(plt, fig, figdir / "anisotropies.png", 100)
 
 
 def friction_angles(plt, info, figdir):
@@ -136,9 +138,7 @@ def friction_angles(plt, info, figdir):
     ax.set_xlabel("a2")
     ax.set_ylabel("friction angle (deg)")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(figdir / "friction_angles.png", dpi=120)
-    plt.close(fig)
+    _save(plt, fig, figdir / "friction_angles.png", 120)
 
 
 def roses(plt, info, figdir):
@@ -171,9 +171,7 @@ def roses(plt, info, figdir):
             ax.set_yticklabels([])
             ax.set_title(f"a2 = {a2:g}, case {case}, {where}", fontsize=6)
     fig.suptitle("contact normal roses (share per direction; black outline: clumps)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(figdir / "roses.png", dpi=90)
-    plt.close(fig)
+    _save(plt, fig, figdir / "roses.png", 90)
 
 
 def draw(docs):
